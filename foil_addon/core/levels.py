@@ -14,7 +14,7 @@ import scipy.sparse as sp
 
 from . import forces
 from .cloud import Cloud
-from .mesh import Topology, edge_lengths
+from .mesh import Topology, edge_face_pairs, edge_lengths, face_edge_index
 from .contact import vertex_faces
 from .obstacles import Obstacles, build_obstacles
 from .params import FoilParams
@@ -100,6 +100,7 @@ class Level:
     dt: float
     damping: float
     around: np.ndarray | None = None    # faces around each vertex, for point-face contact
+    edge_faces: np.ndarray | None = None  # (e, 2) the faces on each edge, for the fold guard
     stiffness_matrix: sp.csr_matrix | None = None
 
     def self_gap(self, mean_edge: float) -> float:
@@ -128,4 +129,5 @@ class Level:
             critical = 2.0 * np.sqrt(r.stiffness * r.mass)
             damping = critical if r.integrator != "euler" else min(critical, r.mass / dt)
         return cls(topo=topo, obstacles=obstacles, foil_spacing=mean_edge, around=vertex_faces(topo),
+                   edge_faces=edge_face_pairs(face_edge_index(topo), len(topo.edges)),
                    pressure=r.pressure / (PRESSURE_LENGTH * max(cloud.spacing, mean_edge)), dt=dt, damping=damping)

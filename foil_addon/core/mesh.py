@@ -50,6 +50,25 @@ class Topology:
         return cls(faces, edges, n_vertices, incidence, face_scatter, adjacency, degree)
 
 
+def face_edge_index(topo: Topology) -> np.ndarray:
+    """(m, 3) index into ``topo.edges`` of the edges ab, bc, ca of every face."""
+    n = topo.n_vertices
+    key = topo.edges[:, 0] * n + topo.edges[:, 1]
+    f = topo.faces
+    out = np.empty_like(f)
+    for side, (i, j) in enumerate(((0, 1), (1, 2), (2, 0))):
+        lo, hi = np.minimum(f[:, i], f[:, j]), np.maximum(f[:, i], f[:, j])
+        out[:, side] = np.searchsorted(key, lo * n + hi)
+    return out
+
+
+
+def edge_face_pairs(face_edges: np.ndarray, n_edges: int) -> np.ndarray:
+    """(e, 2) the two faces on each edge of a closed mesh (from ``face_edge_index``)."""
+    order = np.argsort(face_edges.ravel(), kind="stable")
+    return (order // 3).reshape(n_edges, 2)
+
+
 def face_normals_areas(x: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Unit outward normals (m, 3) and areas (m,) of the faces (counter-clockwise = outward)."""
     a, b, c = x[faces[:, 0]], x[faces[:, 1]], x[faces[:, 2]]

@@ -14,6 +14,8 @@ import scipy.sparse as sp
 
 from . import contact, forces, integrate
 from .cloud import Cloud, validate_points
+from .containment import Containment
+from .folds import fold_guard
 from .levels import Level, plan_levels, resolve_params
 from .intersect import has_self_intersection
 from .mesh import Topology, edge_lengths, enclosed_volume, subdivide_midpoint, vertex_normals
@@ -29,6 +31,9 @@ VALIDATE_EVERY = 10        # iterations between exact self-intersection checks (
 DIVERGENCE_RADIUS = 10.0   # unit frame: the cloud spans 1, the initial sphere about 0.6
 CONVERGENCE_WINDOW = 20    # the epsilon test also accepts a mean step over this many iterations
                            # below epsilon: contacts chatter in place, they no longer travel
+SETTLE_AFTER = 150         # iterations into the finest level after which the step cap decays,
+SETTLE_DECAY = 0.97        # by this factor per iteration: contacts that chatter come to rest
+ENCLOSURE_ALLOWANCE = 1e-4  # unit frame: a point this little outside the foil counts as on it
 
 
 @dataclass(frozen=True)
@@ -74,7 +79,9 @@ class FoilSimulation:
         self._stalled = False
         self._retreats = 0
         self._checkpoint = None
+        self.containment = Containment(self.cloud.points, ENCLOSURE_ALLOWANCE)
         self._enter_level(faces)
+        self.containment.survey(self.x)
         self._validate()
         self._record(force=True)
 
@@ -116,7 +123,7 @@ class FoilSimulation:
                 lvl.stiffness_matrix = integrate.spring_laplacian(lvl.topo.edge_incidence, k_edge / rest)
             v = integrate.semi_implicit(self.v, force, free, p.mass, lvl.damping, lvl.dt,
                                         lvl.stiffness_matrix)
-        cap = 0.25 * mean_edge
+        cap = 0.25 * mean_edge * self._settling()
         x = self.x + _clip_rows(lvl.dt * v, cap)
 
         if not np.isfinite(x).all() or np.abs(x).max() > DIVERGENCE_RADIUS:
@@ -139,13 +146,30 @@ class FoilSimulation:
             mend = contact.point_face_contact(x, free, lvl.topo, lvl.around, self.cloud.points,
                                               p.contact_thickness, 2.0 * mean_edge, 0.25 * mean_edge)
             x += _clip_rows(mend * 0.5 ** self._retreats, cap)
+        fixed_before = self.fixed.copy()
         snapped = contact.snap(x, self.fixed, self.snapped_point, self.taken, obst.real_tree,
                                obst.real, obst.real_ids, p.snapping_tolerance, lvl.topo)
+        # Guards: no local fold, no point left outside (undoing parts of the step may crease again).
+        reverted = fold_guard(x_old, x, lvl.topo.faces, lvl.edge_faces)
+        contained = self.containment.guard(x_old, x, self.taken)
+        if contained.any():
+            reverted |= contained | fold_guard(x_old, x, lvl.topo.faces, lvl.edge_faces)
+        undone = reverted & self.fixed & ~fixed_before
+        if undone.any():      # a snap that would let other points out is taken back
+            self.taken[self.snapped_point[undone]] = False
+            self.snapped_point[undone] = -1
+            self.fixed[undone] = False
+            snapped -= int(undone.sum())
         if snapped:
             lvl.stiffness_matrix = None
 
         self.v = (x - x_old) / lvl.dt
-        self.v[self.fixed] = 0.0
+        # Contacts are inelastic: a vertex pushed out keeps no normal velocity, else it bounces off
+        # the cloud and comes back, a limit cycle that never meets the epsilon test.
+        touched = push > 0
+        vn = np.einsum("ij,ij->i", self.v[touched], normals[touched])
+        self.v[touched] -= vn[:, None] * normals[touched]
+        self.v[self.fixed | reverted] = 0.0
         displacement = float(np.linalg.norm(x - x_old, axis=1).max())
         self.x = x
         self._window.append(x.copy())
@@ -170,7 +194,8 @@ class FoilSimulation:
                 self._stalled = True
         level_epsilon = p.epsilon * 2.0 ** (self.plan.subdivisions - self.level_index)
         coarse = self.level_index < self.plan.subdivisions
-        settled = min(displacement, drift) < level_epsilon and snapped == 0
+        settled = (min(displacement, drift) < level_epsilon and snapped == 0
+                   and not self.containment.undone)
         if self._stalled or settled or (coarse and self.iteration - self._level_start
                                         >= COARSE_LEVEL_BUDGET):
             if not self._stalled and not self._validate():
@@ -186,10 +211,18 @@ class FoilSimulation:
         self._record(force=self.done or topology_changed)
         return self._info(displacement * self.cloud.scale, topology_changed)
 
+    def _settling(self) -> float:
+        """1, or a factor that decays once the finest level has run SETTLE_AFTER iterations."""
+        late = self.iteration - self._level_start - SETTLE_AFTER
+        if self.level_index < self.plan.subdivisions or late <= 0:
+            return 1.0
+        return SETTLE_DECAY ** late
+
     # -- levels ---------------------------------------------------------------------------------
     def _enter_level(self, faces: np.ndarray) -> None:
         topo = Topology.from_faces(faces, len(self.x))
         self.level = Level.build(topo, self.x, self.cloud, self.resolved, self.plan, self.level_index)
+        self.containment.enter_level(topo, self.level.around)
 
     def _validate(self) -> bool:
         """Exact self-intersection test; a valid state becomes the checkpoint to fall back to."""
@@ -208,6 +241,7 @@ class FoilSimulation:
             return
         self.x, self.fixed, self.snapped_point, self.taken = x, fixed, snapped_point, taken
         self.v = np.zeros_like(self.x)
+        self.containment.survey(self.x)
         keep = [k for k, it in enumerate(self._stats["iteration"]) if it <= iteration]
         self._frames = [self._frames[k] for k in keep]
         for key in self._stats:

@@ -1,0 +1,235 @@
+"""Keep every cloud point inside the foil: enclosure as an invariant, not a hope.
+
+The initial sphere encloses the whole cloud. Contact forces keep the foil outside the points most of
+the time, but a triangle larger than the point spacing can still sweep over a point (on a sharp
+edge, a thin part, a coarse level). So every step is guarded: each point near the foil is tested
+against the moved foil, and where a point that was inside would end outside, the corners of the
+face it would leave through keep their old positions (a few rounds, then the whole step is undone).
+The state before the step enclosed the point, so this always terminates with every point inside.
+
+Inside or outside comes from the signed distance to the closest feature of the faces around the
+point's nearest foil vertex, signed with that feature's angle-weighted pseudo-normal (Baerentzen
+and Aanaes 2005), exact for a closed manifold mesh when the closest face is among those. Points
+deeper than the foil has moved since their last test cannot have left and are not tested again.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .mesh import Topology, face_edge_index, face_normals_areas
+
+GUARD_ROUNDS = 4    # rounds of putting faces back before the whole step is undone
+TOLERATED = 5.0     # allowances: a point this little outside after every round is let be
+WALK_HOPS = 4       # steps of the walk that follows each point's nearest foil vertex
+
+
+def _dot(u, v):
+    return np.einsum("...k,...k->...", u, v)
+
+
+def closest_on_triangles(p, a, b, c):
+    """Closest points on triangles (a, b, c) to p, all (k, 3), the feature each lies on, and its
+    barycentric weights (k, 3).
+
+    Feature codes: 0 face interior, 1/2/3 corner a/b/c, 4/5/6 edge ab/bc/ca (Ericson's regions).
+    """
+    ab, ac, ap, bp, cp = b - a, c - a, p - a, p - b, p - c
+    d1, d2, d3, d4, d5, d6 = _dot(ab, ap), _dot(ac, ap), _dot(ab, bp), _dot(ac, bp), _dot(ab, cp), _dot(ac, cp)
+    vc, vb, va = d1 * d4 - d3 * d2, d5 * d2 - d1 * d6, d3 * d6 - d5 * d4
+    conditions = [
+        (d1 <= 0) & (d2 <= 0),
+        (d3 >= 0) & (d4 <= d3),
+        (d6 >= 0) & (d5 <= d6),
+        (vc <= 0) & (d1 >= 0) & (d3 <= 0),
+        (va <= 0) & (d4 - d3 >= 0) & (d5 - d6 >= 0),
+        (vb <= 0) & (d2 >= 0) & (d6 <= 0),
+    ]
+    feature = np.select(conditions, [1, 2, 3, 4, 5, 6], default=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_ab = d1 / (d1 - d3)
+        t_bc = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+        t_ca = d2 / (d2 - d6)
+        denom = 1.0 / (va + vb + vc)
+    v, w = vb * denom, vc * denom
+    # Weights of b and c (a gets the rest) for each feature.
+    wb = np.select([feature == 2, feature == 4, feature == 5, feature == 0],
+                   [1.0, t_ab, 1.0 - t_bc, v], default=0.0)
+    wc = np.select([feature == 3, feature == 5, feature == 6, feature == 0],
+                   [1.0, t_bc, t_ca, w], default=0.0)
+    wb, wc = np.nan_to_num(wb), np.nan_to_num(wc)
+    return a + wb[:, None] * ab + wc[:, None] * ac, feature, np.stack([1.0 - wb - wc, wb, wc], axis=1)
+
+
+def pseudo_normals(x: np.ndarray, topo: Topology, face_edges: np.ndarray):
+    """Face normals (m, 3), angle-weighted vertex normals (n, 3) and edge normals (e, 3)."""
+    normals, _ = face_normals_areas(x, topo.faces)
+    corners = x[topo.faces]
+    angles = np.empty((len(topo.faces), 3))
+    for k in range(3):
+        u = corners[:, (k + 1) % 3] - corners[:, k]
+        w = corners[:, (k + 2) % 3] - corners[:, k]
+        angles[:, k] = np.arctan2(np.linalg.norm(np.cross(u, w), axis=1), _dot(u, w))
+    vertex = np.empty_like(x)
+    edge = np.empty((len(topo.edges), 3))
+    for axis in range(3):
+        weighted = angles * normals[:, axis:axis + 1]
+        vertex[:, axis] = np.bincount(topo.faces.ravel(), weighted.ravel(), minlength=len(x))
+        edge[:, axis] = np.bincount(face_edges.ravel(), np.repeat(normals[:, axis], 3),
+                                    minlength=len(topo.edges))
+    return normals, vertex, edge
+
+
+class Depths(NamedTuple):
+    depth: np.ndarray      # (q,) signed distance to the foil, positive inside
+    face: np.ndarray       # (q,) the closest face
+    weights: np.ndarray    # (q, 3) barycentric weights of the closest point in it
+    normal: np.ndarray     # (q, 3) that face's unit normal
+
+
+def signed_depths(x, topo, around, face_edges, points, nearest) -> Depths:
+    """Signed distances of ``points`` to the foil, with where on it each is closest.
+
+    ``nearest`` is each point's nearest foil vertex: the faces around it are the candidates.
+    """
+    cand = around[nearest]                                           # (q, d), -1 padded
+    valid = cand >= 0
+    rows, cols = np.nonzero(valid)
+    faces = cand[rows, cols]
+    tri = topo.faces[faces]
+    p = points[rows]
+    closest, feature, weights = closest_on_triangles(p, x[tri[:, 0]], x[tri[:, 1]], x[tri[:, 2]])
+    dist = np.full(cand.shape, np.inf)
+    dist[rows, cols] = np.linalg.norm(p - closest, axis=1)
+    pick = np.argmin(dist, axis=1)
+    k = np.flatnonzero(valid.ravel())                                # flat index of each pair
+    order = np.empty(cand.size, dtype=np.int64)
+    order[k] = np.arange(len(k))
+    chosen = order[np.arange(len(cand)) * cand.shape[1] + pick]
+    face_n, vertex_n, edge_n = pseudo_normals(x, topo, face_edges)
+    f, feat, tri_c = faces[chosen], feature[chosen], tri[chosen]
+    corner = np.clip(feat - 1, 0, 2)
+    side = np.clip(feat - 4, 0, 2)
+    normal = np.where((feat == 0)[:, None], face_n[f],
+                      np.where((feat <= 3)[:, None], vertex_n[tri_c[np.arange(len(f)), corner]],
+                               edge_n[face_edges[f, side]]))
+    gap = points - closest[chosen]
+    d = np.linalg.norm(gap, axis=1)
+    sign = np.where(_dot(gap, normal) > 0, -1.0, 1.0)
+    return Depths(sign * d, f, weights[chosen], face_n[f])
+
+
+def neighbour_table(topo: Topology) -> np.ndarray:
+    """(n, 1 + d) each vertex followed by its neighbours, padded with the vertex itself."""
+    adj = topo.adjacency.tocsr()
+    counts = np.diff(adj.indptr)
+    table = np.repeat(np.arange(topo.n_vertices)[:, None], 1 + int(counts.max()), axis=1)
+    row = np.repeat(np.arange(topo.n_vertices), counts)
+    col = 1 + np.arange(len(adj.indices)) - np.repeat(adj.indptr[:-1], counts)
+    table[row, col] = adj.indices
+    return table
+
+
+class Containment:
+    """Per-point bookkeeping of the invariant; ``guard`` repairs a proposed step in place.
+
+    Each point remembers its nearest foil vertex (followed across steps by walking the mesh) and
+    its depth at its last test. It is tested again once the foil within two rings of that vertex
+    may have travelled as far as the depth: ``travel`` sums every vertex's displacements.
+    """
+
+    def __init__(self, points: np.ndarray, allowance: float):
+        self.points = points
+        self.allowance = allowance          # how far outside still counts as on the surface
+        n = len(points)
+        self.depth = np.zeros(n)            # signed distance at the last test
+        self.stamp = np.zeros(n)            # least travel near the point at its last test
+        self.nearest = np.zeros(n, dtype=np.int64)
+        self.lost = np.zeros(n, dtype=bool)  # found outside at a survey: not guarded
+        self.level = None
+        self.ring = None
+        self.travel = None
+        self.undone = False                 # the last guard had to undo its whole step
+
+    def enter_level(self, topo: Topology, around: np.ndarray) -> None:
+        """Subdivision does not move the surface: depths and nearest vertices stay valid."""
+        self.level = (topo, around, face_edge_index(topo))
+        self.ring = neighbour_table(topo)
+        self.travel = np.zeros(topo.n_vertices)
+        self.stamp[:] = 0.0
+
+    def _near(self, values: np.ndarray, reduce) -> np.ndarray:
+        """``reduce`` (np.max or np.min) of per-vertex ``values`` over each vertex's two rings."""
+        return reduce(reduce(values[self.ring], axis=1)[self.ring], axis=1)
+
+    def survey(self, x: np.ndarray) -> None:
+        """Test every point against the foil ``x`` (at the start and after a rollback).
+
+        A point found outside here is lost: no state to go back to encloses it, so it is no longer
+        guarded (the foil would otherwise freeze around it).
+        """
+        _, self.nearest = cKDTree(x).query(self.points, k=1, workers=-1)
+        ids = np.arange(len(self.points))
+        self.depth = self._test(x, ids).depth
+        self.stamp = self._near(self.travel, np.min)[self.nearest]
+        self.lost = self.depth < -self.allowance
+
+    def _test(self, x, ids):
+        """Signed depths of points ``ids`` and their closest faces; updates their nearest vertex."""
+        topo, around, face_edges = self.level
+        p, v = self.points[ids], self.nearest[ids]
+        for _ in range(WALK_HOPS):
+            cand = self.ring[v]
+            step = cand[np.arange(len(v)), np.argmin(np.linalg.norm(x[cand] - p[:, None], axis=2), axis=1)]
+            if np.array_equal(step, v):
+                break
+            v = step
+        self.nearest[ids] = v
+        return signed_depths(x, topo, around, face_edges, p, v)
+
+    def guard(self, x_old: np.ndarray, x: np.ndarray, skip: np.ndarray) -> np.ndarray:
+        """Undo the parts of the step ``x_old -> x`` (in place) that would leave a point outside.
+
+        The corners of the face a point would leave through keep their old positions, then more
+        rings around them; if a point is still clearly outside after GUARD_ROUNDS, the whole step
+        is undone (``undone``). ``skip`` marks points exempt (those a vertex is snapped to).
+        Returns the (n,) bool mask of vertices put back.
+        """
+        topo = self.level[0]
+        back = np.zeros(len(x), dtype=bool)
+        self.undone = False
+        proposed = self._near(self.travel + np.linalg.norm(x - x_old, axis=1), np.max)
+        reach = proposed[self.nearest] - self.stamp
+        due = np.flatnonzero((self.depth - reach <= self.allowance) & ~self.lost & ~skip)
+        before = self._near(self.travel, np.min)   # conservative stamp: this step counts again
+        for round_ in range(GUARD_ROUNDS + 1):
+            if len(due) == 0:
+                break
+            found = self._test(x, due)
+            self.depth[due] = found.depth
+            self.stamp[due] = before[self.nearest[due]]
+            bad = found.depth < -self.allowance
+            if not bad.any():
+                break
+            if round_ == GUARD_ROUNDS:
+                # Still outside with the faces around put back: the mixed state misleads the
+                # local test. Undo the whole step unless the miss is within the tolerance.
+                if (found.depth[bad] < -TOLERATED * self.allowance).any():
+                    x[:] = x_old
+                    back[:] = True
+                    self.undone = True
+                break
+            grow = np.zeros(len(x), dtype=bool)
+            grow[topo.faces[found.face[bad]].ravel()] = True
+            for _ in range(max(0, round_ - 1)):
+                grow = grow[self.ring].any(axis=1)
+            x[grow] = x_old[grow]
+            back |= grow
+            # Test again the offenders and every point whose nearest vertex is next to a moved one.
+            near_back = back[self.ring].any(axis=1)
+            due = due[bad | near_back[self.nearest[due]]]
+        self.travel += np.linalg.norm(x - x_old, axis=1)
+        return back
