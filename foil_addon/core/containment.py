@@ -20,11 +20,12 @@ from typing import NamedTuple
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .mesh import Topology, face_edge_index, face_normals_areas
+from .mesh import Topology, edge_lengths, face_edge_index, face_normals_areas
 
 GUARD_ROUNDS = 4    # rounds of putting faces back before the whole step is undone
-TOLERATED = 5.0     # allowances: a point this little outside after every round is let be
+GIVE_UP = 3         # whole steps undone in a row before the points to blame are let go
 WALK_HOPS = 4       # steps of the walk that follows each point's nearest foil vertex
+WALK_TRUST = 1.0    # longest edges: a walk ending farther from its point is checked
 
 
 def _dot(u, v):
@@ -90,10 +91,11 @@ class Depths(NamedTuple):
     normal: np.ndarray     # (q, 3) that face's unit normal
 
 
-def signed_depths(x, topo, around, face_edges, points, nearest) -> Depths:
+def signed_depths(x, topo, around, face_edges, points, nearest, normals=None) -> Depths:
     """Signed distances of ``points`` to the foil, with where on it each is closest.
 
     ``nearest`` is each point's nearest foil vertex: the faces around it are the candidates.
+    ``normals`` are ``pseudo_normals(x, ...)`` if already at hand.
     """
     cand = around[nearest]                                           # (q, d), -1 padded
     valid = cand >= 0
@@ -109,7 +111,7 @@ def signed_depths(x, topo, around, face_edges, points, nearest) -> Depths:
     order = np.empty(cand.size, dtype=np.int64)
     order[k] = np.arange(len(k))
     chosen = order[np.arange(len(cand)) * cand.shape[1] + pick]
-    face_n, vertex_n, edge_n = pseudo_normals(x, topo, face_edges)
+    face_n, vertex_n, edge_n = normals or pseudo_normals(x, topo, face_edges)
     f, feat, tri_c = faces[chosen], feature[chosen], tri[chosen]
     corner = np.clip(feat - 1, 0, 2)
     side = np.clip(feat - 4, 0, 2)
@@ -153,6 +155,7 @@ class Containment:
         self.ring = None
         self.travel = None
         self.undone = False                 # the last guard had to undo its whole step
+        self.undone_streak = 0
 
     def enter_level(self, topo: Topology, around: np.ndarray) -> None:
         """Subdivision does not move the surface: depths and nearest vertices stay valid."""
@@ -181,21 +184,34 @@ class Containment:
         """Signed depths of points ``ids`` and their closest faces; updates their nearest vertex."""
         topo, around, face_edges = self.level
         p, v = self.points[ids], self.nearest[ids]
+        rows = np.arange(len(v))
         for _ in range(WALK_HOPS):
             cand = self.ring[v]
-            step = cand[np.arange(len(v)), np.argmin(np.linalg.norm(x[cand] - p[:, None], axis=2), axis=1)]
+            gap = x[cand] - p[:, None]
+            step = cand[rows, np.argmin(np.einsum("qdk,qdk->qd", gap, gap), axis=1)]
             if np.array_equal(step, v):
                 break
             v = step
+        normals = pseudo_normals(x, topo, face_edges)
+        found = signed_depths(x, topo, around, face_edges, p, v, normals)
+        # A walk can stop at a local minimum (two sheets of foil close together): where it ends far
+        # from the point, or finds it outside, ask a k-d tree for the true nearest vertex.
+        far = np.linalg.norm(x[v] - p, axis=1) > WALK_TRUST * edge_lengths(x, topo.edges).max()
+        check = np.flatnonzero(far | (found.depth < -self.allowance))
+        if len(check):
+            _, v[check] = cKDTree(x).query(p[check], k=1)
+            again = signed_depths(x, topo, around, face_edges, p[check], v[check], normals)
+            for field, values in zip(found, again):
+                field[check] = values
         self.nearest[ids] = v
-        return signed_depths(x, topo, around, face_edges, p, v)
+        return found
 
     def guard(self, x_old: np.ndarray, x: np.ndarray, skip: np.ndarray) -> np.ndarray:
         """Undo the parts of the step ``x_old -> x`` (in place) that would leave a point outside.
 
         The corners of the face a point would leave through keep their old positions, then more
-        rings around them; if a point is still clearly outside after GUARD_ROUNDS, the whole step
-        is undone (``undone``). ``skip`` marks points exempt (those a vertex is snapped to).
+        rings around them; if a point is still outside after GUARD_ROUNDS, the whole step is
+        undone (``undone``). ``skip`` marks points exempt (those a vertex is snapped to).
         Returns the (n,) bool mask of vertices put back.
         """
         topo = self.level[0]
@@ -205,22 +221,29 @@ class Containment:
         reach = proposed[self.nearest] - self.stamp
         due = np.flatnonzero((self.depth - reach <= self.allowance) & ~self.lost & ~skip)
         before = self._near(self.travel, np.min)   # conservative stamp: this step counts again
+        # A point may end a step a hair outside (under the allowance, or when putting faces back
+        # could not help); it must not go any further out.
+        limit = np.minimum(-self.allowance, self.depth[due])
+        depth_before = self.depth[due]
+        tested = due
         for round_ in range(GUARD_ROUNDS + 1):
             if len(due) == 0:
                 break
             found = self._test(x, due)
             self.depth[due] = found.depth
             self.stamp[due] = before[self.nearest[due]]
-            bad = found.depth < -self.allowance
+            bad = found.depth < limit
             if not bad.any():
+                self.undone_streak = 0
                 break
             if round_ == GUARD_ROUNDS:
-                # Still outside with the faces around put back: the mixed state misleads the
-                # local test. Undo the whole step unless the miss is within the tolerance.
-                if (found.depth[bad] < -TOLERATED * self.allowance).any():
-                    x[:] = x_old
-                    back[:] = True
-                    self.undone = True
+                x[:] = x_old
+                self.depth[tested] = depth_before
+                back[:] = True
+                self.undone = True
+                self.undone_streak += 1
+                if self.undone_streak >= GIVE_UP:    # the local test disagrees with itself
+                    self.lost[due[bad]] = True
                 break
             grow = np.zeros(len(x), dtype=bool)
             grow[topo.faces[found.face[bad]].ravel()] = True
@@ -230,6 +253,7 @@ class Containment:
             back |= grow
             # Test again the offenders and every point whose nearest vertex is next to a moved one.
             near_back = back[self.ring].any(axis=1)
-            due = due[bad | near_back[self.nearest[due]]]
+            again = bad | near_back[self.nearest[due]]
+            due, limit = due[again], limit[again]
         self.travel += np.linalg.norm(x - x_old, axis=1)
         return back
