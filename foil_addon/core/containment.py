@@ -23,6 +23,7 @@ from scipy.spatial import cKDTree
 from .mesh import Topology, edge_lengths, face_edge_index, face_normals_areas
 
 GUARD_ROUNDS = 4    # rounds of putting faces back before the whole step is undone
+LOST_ALLOWANCES = 10 # a survey gives up on points farther outside than this many allowances
 GIVE_UP = 3         # whole steps undone in a row before the points to blame are let go
 WALK_HOPS = 4       # steps of the walk that follows each point's nearest foil vertex
 WALK_TRUST = 1.0    # longest edges: a walk ending farther from its point is checked
@@ -171,14 +172,15 @@ class Containment:
     def survey(self, x: np.ndarray) -> None:
         """Test every point against the foil ``x`` (at the start and after a rollback).
 
-        A point found outside here is lost: no state to go back to encloses it, so it is no longer
-        guarded (the foil would otherwise freeze around it).
+        A point found clearly outside here is lost: no state to go back to encloses it, so it is no
+        longer guarded (the foil would otherwise freeze around it). One a hair outside is held
+        where it is.
         """
         _, self.nearest = cKDTree(x).query(self.points, k=1, workers=-1)
         ids = np.arange(len(self.points))
         self.depth = self._test(x, ids).depth
         self.stamp = self._near(self.travel, np.min)[self.nearest]
-        self.lost = self.depth < -self.allowance
+        self.lost = self.depth < -LOST_ALLOWANCES * self.allowance
 
     def _test(self, x, ids):
         """Signed depths of points ``ids`` and their closest faces; updates their nearest vertex."""

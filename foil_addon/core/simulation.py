@@ -33,6 +33,7 @@ CONVERGENCE_WINDOW = 20    # the epsilon test also accepts a mean step over this
                            # below epsilon: contacts chatter in place, they no longer travel
 SETTLE_AFTER = 150         # iterations into the finest level after which the step cap decays,
 SETTLE_DECAY = 0.97        # by this factor per iteration: contacts that chatter come to rest
+GUARD_PASSES = 3           # alternations of the fold and enclosure guards per step
 ENCLOSURE_ALLOWANCE = 1e-4  # unit frame: a point this little outside the foil counts as on it
 
 
@@ -146,14 +147,23 @@ class FoilSimulation:
             mend = contact.point_face_contact(x, free, lvl.topo, lvl.around, self.cloud.points,
                                               p.contact_thickness, 2.0 * mean_edge, 0.25 * mean_edge)
             x += _clip_rows(mend * 0.5 ** self._retreats, cap)
-        fixed_before = self.fixed.copy()
+        fixed_before, taken_before = self.fixed.copy(), self.taken.copy()
         snapped = contact.snap(x, self.fixed, self.snapped_point, self.taken, obst.real_tree,
                                obst.real, obst.real_ids, p.snapping_tolerance, lvl.topo)
-        # Guards: no local fold, no point left outside (undoing parts of the step may crease again).
+        # Guards: no local fold, no point left outside. Putting vertices back for one may upset
+        # the other, so they alternate, and the enclosure guard always has the last word.
         reverted = fold_guard(x_old, x, lvl.topo.faces, lvl.edge_faces)
-        contained = self.containment.guard(x_old, x, self.taken)
-        if contained.any():
-            reverted |= contained | fold_guard(x_old, x, lvl.topo.faces, lvl.edge_faces)
+        for _ in range(GUARD_PASSES):
+            contained = self.containment.guard(x_old, x, taken_before)
+            reverted |= contained
+            if not contained.any():
+                break
+            refolded = fold_guard(x_old, x, lvl.topo.faces, lvl.edge_faces)
+            if not refolded.any():
+                break
+            reverted |= refolded
+        else:
+            reverted |= self.containment.guard(x_old, x, taken_before)
         undone = reverted & self.fixed & ~fixed_before
         if undone.any():      # a snap that would let other points out is taken back
             self.taken[self.snapped_point[undone]] = False

@@ -1,0 +1,72 @@
+"""The enclosure invariant: closest features, signed depths and the per-step guard."""
+
+import numpy as np
+import pytest
+
+from foil_addon.core import clouds, quality, wrap, FoilParams
+from foil_addon.core.containment import Containment, closest_on_triangles, signed_depths
+from foil_addon.core.contact import vertex_faces
+from foil_addon.core.distance import point_triangle_sq
+from foil_addon.core.mesh import Topology, face_edge_index
+from foil_addon.core.sphere import initial_foil
+from foil_addon.core.winding import winding_numbers_exact
+from scipy.spatial import cKDTree
+
+
+def test_closest_points_match_an_independent_distance():
+    rng = np.random.default_rng(3)
+    a, b, c = rng.normal(size=(3, 500, 3))
+    p = rng.normal(size=(500, 3)) * 2.0
+    closest, feature, weights = closest_on_triangles(p, a, b, c)
+    np.testing.assert_allclose(np.linalg.norm(p - closest, axis=1) ** 2,
+                               point_triangle_sq(p, a, b, c), rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(weights[:, :1] * a + weights[:, 1:2] * b + weights[:, 2:] * c,
+                               closest, atol=1e-12)
+    assert set(np.unique(feature)) == set(range(7))   # every region was exercised
+
+
+def _sphere(n=400):
+    x, faces = initial_foil(n, np.zeros(3), 1.0)
+    topo = Topology.from_faces(faces, len(x))
+    return x, topo, vertex_faces(topo)
+
+
+def test_signs_agree_with_the_winding_number_near_the_surface():
+    x, topo, around = _sphere()
+    rng = np.random.default_rng(0)
+    dirs = rng.normal(size=(2000, 3))
+    q = dirs / np.linalg.norm(dirs, axis=1)[:, None] * rng.uniform(0.9, 1.1, size=(2000, 1))
+    _, nearest = cKDTree(x).query(q)
+    depth = signed_depths(x, topo, around, face_edge_index(topo), q, nearest).depth
+    inside = winding_numbers_exact(x, topo.faces, q) > 0.5
+    clear = np.abs(depth) > 1e-9
+    assert np.array_equal(depth[clear] > 0, inside[clear])
+
+
+def test_guard_keeps_points_inside_and_lets_the_rest_move():
+    x, topo, around = _sphere()
+    rng = np.random.default_rng(1)
+    dirs = rng.normal(size=(300, 3))
+    points = dirs / np.linalg.norm(dirs, axis=1)[:, None] * 0.93   # just inside the foil
+    points[:, 2] = np.abs(points[:, 2])                            # upper half only
+    guard = Containment(points, allowance=1e-6)
+    guard.enter_level(topo, around)
+    guard.survey(x)
+    assert not guard.lost.any()
+    shrunk = 0.85 * x                                              # a step through every point
+    moved = shrunk.copy()
+    back = guard.guard(x, moved, np.zeros(len(points), dtype=bool))
+    assert winding_numbers_exact(moved, topo.faces, points).min() > 0.5
+    assert back.any() and not guard.undone
+    lower = x[:, 2] < -0.5                                         # no point there to hold it
+    np.testing.assert_allclose(moved[lower], shrunk[lower])
+
+
+@pytest.mark.parametrize("cloud", [clouds.l_prism(800), clouds.star_prism(800)],
+                         ids=["l_prism", "star_prism"])
+def test_every_point_of_a_sharp_cloud_ends_inside(cloud):
+    """Coarse triangles cut sharp edges; without the guard about 12% of these points end outside."""
+    result = wrap(cloud.points, FoilParams(target_vertices=2562))
+    diag = quality.bbox_diagonal(cloud.points)
+    assert quality.enclosure(result.vertices, result.faces, cloud.points, 1e-3 * diag).all()
+    assert len(quality.self_intersections(result.vertices, result.faces)) == 0
