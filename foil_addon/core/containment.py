@@ -178,12 +178,15 @@ class Containment:
         """
         _, self.nearest = cKDTree(x).query(self.points, k=1, workers=-1)
         ids = np.arange(len(self.points))
-        self.depth = self._test(x, ids).depth
+        self.depth = self._test(x, ids, exact=True).depth
         self.stamp = self._near(self.travel, np.min)[self.nearest]
         self.lost = self.depth < -LOST_ALLOWANCES * self.allowance
 
-    def _test(self, x, ids):
-        """Signed depths of points ``ids`` and their closest faces; updates their nearest vertex."""
+    def _test(self, x, ids, exact: bool = False):
+        """Signed depths of points ``ids`` and their closest faces; updates their nearest vertex.
+
+        With ``exact`` every point found outside is checked against its true nearest vertex.
+        """
         topo, around, face_edges = self.level
         p, v = self.points[ids], self.nearest[ids]
         rows = np.arange(len(v))
@@ -197,9 +200,11 @@ class Containment:
         normals = pseudo_normals(x, topo, face_edges)
         found = signed_depths(x, topo, around, face_edges, p, v, normals)
         # A walk can stop at a local minimum (two sheets of foil close together): where it ends far
-        # from the point, or finds it outside, ask a k-d tree for the true nearest vertex.
-        far = np.linalg.norm(x[v] - p, axis=1) > WALK_TRUST * edge_lengths(x, topo.edges).max()
-        check = np.flatnonzero(far | (found.depth < -self.allowance))
+        # from the point (or, if asked, finds it outside), ask a k-d tree for the nearest vertex.
+        check = np.linalg.norm(x[v] - p, axis=1) > WALK_TRUST * edge_lengths(x, topo.edges).max()
+        if exact:
+            check |= found.depth < -self.allowance
+        check = np.flatnonzero(check)
         if len(check):
             _, v[check] = cKDTree(x).query(p[check], k=1)
             again = signed_depths(x, topo, around, face_edges, p[check], v[check], normals)
@@ -208,20 +213,25 @@ class Containment:
         self.nearest[ids] = v
         return found
 
-    def guard(self, x_old: np.ndarray, x: np.ndarray, skip: np.ndarray) -> np.ndarray:
+    def guard(self, x_old: np.ndarray, x: np.ndarray, skip: np.ndarray,
+              changed: np.ndarray | None = None) -> np.ndarray:
         """Undo the parts of the step ``x_old -> x`` (in place) that would leave a point outside.
 
         The corners of the face a point would leave through keep their old positions, then more
         rings around them; if a point is still outside after GUARD_ROUNDS, the whole step is
         undone (``undone``). ``skip`` marks points exempt (those a vertex is snapped to).
-        Returns the (n,) bool mask of vertices put back.
+        ``changed`` (a vertex mask) asks again after a first guard of the same step: only the
+        points next to those vertices are tested. Returns the (n,) bool mask of vertices put back.
         """
         topo = self.level[0]
         back = np.zeros(len(x), dtype=bool)
         self.undone = False
-        proposed = self._near(self.travel + np.linalg.norm(x - x_old, axis=1), np.max)
-        reach = proposed[self.nearest] - self.stamp
-        due = np.flatnonzero((self.depth - reach <= self.allowance) & ~self.lost & ~skip)
+        if changed is None:
+            proposed = self._near(self.travel + np.linalg.norm(x - x_old, axis=1), np.max)
+            near = self.depth - (proposed[self.nearest] - self.stamp) <= self.allowance
+        else:
+            near = changed[self.ring].any(axis=1)[self.nearest]
+        due = np.flatnonzero(near & ~self.lost & ~skip)
         before = self._near(self.travel, np.min)   # conservative stamp: this step counts again
         # A point may end a step a hair outside (under the allowance, or when putting faces back
         # could not help); it must not go any further out.
@@ -231,7 +241,7 @@ class Containment:
         for round_ in range(GUARD_ROUNDS + 1):
             if len(due) == 0:
                 break
-            found = self._test(x, due)
+            found = self._test(x, due, exact=round_ == GUARD_ROUNDS)
             self.depth[due] = found.depth
             self.stamp[due] = before[self.nearest[due]]
             bad = found.depth < limit
@@ -249,13 +259,16 @@ class Containment:
                 break
             grow = np.zeros(len(x), dtype=bool)
             grow[topo.faces[found.face[bad]].ravel()] = True
-            for _ in range(max(0, round_ - 1)):
+            for _ in range(round_):
                 grow = grow[self.ring].any(axis=1)
+            grow &= np.any(x != x_old, axis=1)
             x[grow] = x_old[grow]
             back |= grow
-            # Test again the offenders and every point whose nearest vertex is next to a moved one.
-            near_back = back[self.ring].any(axis=1)
+            # Test again the offenders and every point whose nearest vertex is next to one just
+            # put back (the others' candidate faces did not change).
+            near_back = grow[self.ring].any(axis=1)
             again = bad | near_back[self.nearest[due]]
             due, limit = due[again], limit[again]
-        self.travel += np.linalg.norm(x - x_old, axis=1)
+        if changed is None:    # a later guard of the step only puts vertices back: no travel
+            self.travel += np.linalg.norm(x - x_old, axis=1)
         return back

@@ -153,17 +153,18 @@ class FoilSimulation:
         # Guards: no local fold, no point left outside. Putting vertices back for one may upset
         # the other, so they alternate, and the enclosure guard always has the last word.
         reverted = fold_guard(x_old, x, lvl.topo.faces, lvl.edge_faces)
+        changed = None
         for _ in range(GUARD_PASSES):
-            contained = self.containment.guard(x_old, x, taken_before)
+            contained = self.containment.guard(x_old, x, taken_before, changed)
             reverted |= contained
             if not contained.any():
                 break
-            refolded = fold_guard(x_old, x, lvl.topo.faces, lvl.edge_faces)
-            if not refolded.any():
+            changed = fold_guard(x_old, x, lvl.topo.faces, lvl.edge_faces)
+            if not changed.any():
                 break
-            reverted |= refolded
+            reverted |= changed
         else:
-            reverted |= self.containment.guard(x_old, x, taken_before)
+            reverted |= self.containment.guard(x_old, x, taken_before, changed)
         undone = reverted & self.fixed & ~fixed_before
         if undone.any():      # a snap that would let other points out is taken back
             self.taken[self.snapped_point[undone]] = False
