@@ -35,3 +35,7 @@ class WrapResult:
     """The parameters with every None resolved to the value used (cloud units)."""
     snapped_point: np.ndarray | None = None
     """(n,) int64 index of the cloud point each fixed vertex sits on, -1 for free vertices."""
+    unguarded: np.ndarray | None = None
+    """(N,) bool over the cloud points: those the enclosure guard had to let go (normally none).
+
+    Every other point is inside the foil or within 1e-4 of the bounding-box diagonal of it."""

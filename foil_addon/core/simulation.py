@@ -360,7 +360,7 @@ class FoilSimulation:
             message=self.message or "running",
             radius_of_effectiveness=self.radius_of_effectiveness * self.cloud.scale,
             params=self.resolved.in_cloud_units(self.params, self.cloud.scale),
-            snapped_point=self.snapped_point.copy())
+            snapped_point=self.snapped_point.copy(), unguarded=self.containment.lost.copy())
 
 
 def _clip_rows(d: np.ndarray, cap: float) -> np.ndarray:

@@ -70,3 +70,4 @@ def test_every_point_of_a_sharp_cloud_ends_inside(cloud):
     diag = quality.bbox_diagonal(cloud.points)
     assert quality.enclosure(result.vertices, result.faces, cloud.points, 1e-3 * diag).all()
     assert len(quality.self_intersections(result.vertices, result.faces)) == 0
+    assert result.unguarded.shape == (len(cloud.points),) and not result.unguarded.any()
