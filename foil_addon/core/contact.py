@@ -147,17 +147,22 @@ def vertex_faces(topo: Topology) -> np.ndarray:
 
 def point_face_contact(x: np.ndarray, free: np.ndarray, topo: Topology, around: np.ndarray,
                        points: np.ndarray, thickness: float, reach: float,
-                       depth: float) -> np.ndarray:
+                       depth: float, nearest: np.ndarray | None = None) -> np.ndarray:
     """(n, 3) push of the foil's triangles out past every point that lies on or outside them.
 
     Each point near the foil checks the faces around its nearest foil vertex; where its projection
     falls inside a face and it sits less than ``thickness`` behind it, that face's free corners move
     out along the face normal, shared by barycentric weight, so the face clears the point. Only
     shallow misses (at most ``depth``) are mended: a point far outside its face is on another sheet
-    (seen through a hole in the cloud), and pushing there would fold the foil.
+    (seen through a hole in the cloud), and pushing there would fold the foil. ``nearest`` gives
+    each point's nearest foil vertex if known (else a k-d tree finds it).
     """
     n = len(x)
-    dist, nearest = cKDTree(x).query(points, k=1, distance_upper_bound=reach, workers=-1)
+    if nearest is None:
+        dist, nearest = cKDTree(x).query(points, k=1, distance_upper_bound=reach, workers=-1)
+    else:   # each point's nearest vertex, as the enclosure guard last found it
+        dist = np.linalg.norm(x[nearest] - points, axis=1)
+        dist[dist > reach] = np.inf
     near = np.isfinite(dist)
     if not near.any():
         return np.zeros_like(x)

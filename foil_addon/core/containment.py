@@ -26,7 +26,7 @@ GUARD_ROUNDS = 4    # rounds of putting faces back before the whole step is undo
 LOST_ALLOWANCES = 10 # a survey gives up on points farther outside than this many allowances
 GIVE_UP = 3         # whole steps undone in a row before the points to blame are let go
 WALK_HOPS = 4       # steps of the walk that follows each point's nearest foil vertex
-WALK_TRUST = 1.0    # longest edges: a walk ending farther from its point is checked
+WALK_TRUST = 1.0    # mean edges: a walk ending farther from its point is checked
 
 
 def _dot(u, v):
@@ -201,7 +201,7 @@ class Containment:
         found = signed_depths(x, topo, around, face_edges, p, v, normals)
         # A walk can stop at a local minimum (two sheets of foil close together): where it ends far
         # from the point (or, if asked, finds it outside), ask a k-d tree for the nearest vertex.
-        check = np.linalg.norm(x[v] - p, axis=1) > WALK_TRUST * edge_lengths(x, topo.edges).max()
+        check = np.linalg.norm(x[v] - p, axis=1) > WALK_TRUST * edge_lengths(x, topo.edges).mean()
         if exact:
             check |= found.depth < -self.allowance
         check = np.flatnonzero(check)

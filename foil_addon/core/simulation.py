@@ -145,7 +145,8 @@ class FoilSimulation:
             # The finest level also mends points that poke out between vertices (gentler after
             # each retreat, like pressure).
             mend = contact.point_face_contact(x, free, lvl.topo, lvl.around, self.cloud.points,
-                                              p.contact_thickness, 2.0 * mean_edge, 0.25 * mean_edge)
+                                              p.contact_thickness, 2.0 * mean_edge, 0.25 * mean_edge,
+                                              self.containment.nearest)
             x += _clip_rows(mend * 0.5 ** self._retreats, cap)
         fixed_before, taken_before = self.fixed.copy(), self.taken.copy()
         snapped = contact.snap(x, self.fixed, self.snapped_point, self.taken, obst.real_tree,
