@@ -13,10 +13,11 @@ import weakref
 import bpy
 
 from . import api, meshio
-from .core import FoilParams, FoilSimulation
+from .core import FoilParams, FoilSimulation, budget
 
 RUNNING: "weakref.WeakSet[WrapJob]" = weakref.WeakSet()
 PRINT_INTERVAL = 2.0  # seconds between progress lines in background mode
+PREVIEW_PROP = "foil_preview"  # marks the live preview object of a running wrap
 
 
 def _format_seconds(seconds: float) -> str:
@@ -39,6 +40,8 @@ class WrapJob:
     def __init__(self, context, source, params: FoilParams, *, playback: dict,
                  replace_previous: bool = False):
         points = api.points_from_object(source, context.evaluated_depsgraph_get())  # SourceError
+        # ValueError saying how to fit, before the simulation allocates anything
+        self.estimate = budget.check_memory(len(points), params, shape_keys=True)
         self.sim = FoilSimulation(points, params)  # ValueError naming the bad parameter
         self.source = _Handle(source)
         self.scene = _Handle(context.scene)
@@ -125,7 +128,7 @@ class WrapJob:
         if obj is None:  # first update, or the user deleted (or undid) the preview
             mesh = bpy.data.meshes.new(api.foil_name(self.source.name) + " (running)")
             obj = bpy.data.objects.new(mesh.name, mesh)
-            obj["foil_preview"] = True
+            obj[PREVIEW_PROP] = True
             (context.collection or context.scene.collection).objects.link(obj)
             self._preview, self._preview_faces = _Handle(obj), -1
         if self._preview_faces != len(faces) or len(obj.data.vertices) != len(positions):
@@ -148,11 +151,15 @@ class WrapJob:
         except ReferenceError:  # window manager or workspace already freed
             pass
         self.timer = self._wm = self._workspace = None
+        self.drop_preview()
+        RUNNING.discard(self)
+
+    def drop_preview(self) -> None:
+        """Remove the live preview object (the next ``update_ui`` draws a new one)."""
         preview = self._preview.get(bpy.data.objects) if self._preview is not None else None
         if preview is not None:
             api.remove_object(preview)
         self._preview = None
-        RUNNING.discard(self)
 
     # -- endings --------------------------------------------------------------------------------
     def finish(self, context, *, partial: bool = False):
@@ -189,3 +196,18 @@ def stop_all(reason: str) -> int:
         job.stop(reason)
         print(f"Foil: stopped the wrap of '{job.source.name}': {reason}")
     return len(jobs)
+
+
+def drop_previews() -> None:
+    """Remove the preview of every running wrap (before a save: previews are never saved)."""
+    for job in list(RUNNING):
+        job.drop_preview()
+
+
+def remove_orphan_previews() -> int:
+    """Remove preview objects that no running wrap owns (saved by an autosave or a crash)."""
+    owned = {j._preview.uid for j in RUNNING if j._preview is not None}
+    stale = [o for o in bpy.data.objects if PREVIEW_PROP in o and o.session_uid not in owned]
+    for obj in stale:
+        api.remove_object(obj)
+    return len(stale)

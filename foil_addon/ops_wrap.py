@@ -45,12 +45,10 @@ def playback_from_settings(settings) -> dict:
                 stride=settings.playback_stride, fit_frame_range=settings.fit_frame_range)
 
 
-class FOIL_OT_wrap(bpy.types.Operator):
-    """Wrap the source in a closed foil that contracts onto its points, with the contraction as
-    shape-key animation"""
+class WrapOperator:
+    """What ``foil.wrap`` does, as a mixin: a class derived from a registered operator class breaks
+    that class's registration in Blender, so a variant (a test probe) derives from this instead."""
 
-    bl_idname = "foil.wrap"
-    bl_label = "Wrap in Foil"
     bl_options = {"REGISTER", "UNDO"}
 
     source: StringProperty(
@@ -74,11 +72,13 @@ class FOIL_OT_wrap(bpy.types.Operator):
         try:
             source = resolve_source(context, self.source)
             params = props.params_from_settings(settings)
-            return WrapJob(context, source, params, playback=playback_from_settings(settings),
-                           replace_previous=settings.replace_previous)
+            job = WrapJob(context, source, params, playback=playback_from_settings(settings),
+                          replace_previous=settings.replace_previous)
         except ValueError as exc:  # SourceError is one; the core raises ValueError for bad input
             self._say("ERROR", f"Foil: {exc}")
             return None
+        self._say("INFO", f"Foil: wrapping {job.estimate.describe()}")  # before it runs
+        return job
 
     def _finish(self, context, job: WrapJob, partial: bool = False):
         try:
@@ -160,6 +160,14 @@ class FOIL_OT_wrap(bpy.types.Operator):
         job: WrapJob | None = getattr(self, "_job", None)
         if job is not None:
             job.stop("the wrap was cancelled by Blender")
+
+
+class FOIL_OT_wrap(WrapOperator, bpy.types.Operator):
+    """Wrap the source in a closed foil that contracts onto its points, with the contraction as
+    shape-key animation"""
+
+    bl_idname = "foil.wrap"
+    bl_label = "Wrap in Foil"
 
 
 classes = (FOIL_OT_wrap,)

@@ -7,7 +7,8 @@ import re
 
 import bpy
 
-from . import job, paramspec
+from . import job, paramspec, props
+from .core import budget
 from .ops_wrap import FOIL_OT_wrap, resolve_source
 
 
@@ -44,6 +45,9 @@ class FOIL_PT_main(_FoilPanel, bpy.types.Panel):
         row.scale_y = 1.5
         row.enabled = not running
         row.operator(FOIL_OT_wrap.bl_idname, icon="MOD_SHRINKWRAP")
+        if not running and (estimate := _estimate(context, settings)) is not None:
+            for line in _wrap(estimate, 40):
+                layout.label(text=line)
         if running:
             box = layout.box()
             if hasattr(box, "progress"):
@@ -58,6 +62,23 @@ class FOIL_PT_main(_FoilPanel, bpy.types.Panel):
         col = layout.column(heading="Output")
         col.prop(settings, "replace_previous")
         col.prop(settings, "on_cancel")
+
+
+def _estimate(context, settings) -> str | None:
+    """What the next wrap will record and need, from the source's own point count (cheap to
+    draw: no evaluation); None when there is nothing to estimate."""
+    try:
+        obj = settings.source or resolve_source(context)
+        data = getattr(obj, "data", None)
+        count = len(data.vertices) if obj.type == "MESH" else len(getattr(data, "points", ()))
+        est = budget.estimate(count, props.params_from_settings(settings), shape_keys=True)
+    except (ValueError, AttributeError):
+        return None
+    if count < 4:
+        return None
+    warning = (" - over the limit: decimate, or lower target vertices or max frames"
+               if est.total > budget.DEFAULT_CEILING else "")
+    return f"Estimate: {est.describe()}{warning}"
 
 
 def _wrap(text: str, width: int) -> list[str]:

@@ -163,11 +163,13 @@ def read_ply(path, want_faces: bool = False):
     lines = None
     if fmt == "ascii":
         body = data[offset:]
-        total = sum(e.count for e in elements)
         n_lines = body.count(b"\n") + (0 if body.endswith(b"\n") else 1)
-        if total > n_lines:
-            _fail(path, f"declares {total} element lines but only {n_lines} lines follow "
-                        "the header (truncated file?)")
+        total = 0
+        for el in elements:  # one line per element: check each count before splitting anything
+            total += el.count
+            if total > n_lines:
+                _fail(path, f"declares {el.count} '{el.name}' elements, one line each, but only "
+                            f"{n_lines} lines follow the header (truncated file?)")
         lines = body.split(b"\n", total)[:total]
     endian = "<" if fmt == "binary_little_endian" else ">"
     vertices = face_lists = None

@@ -10,11 +10,12 @@ import io
 import re
 import warnings
 from pathlib import Path
+from tokenize import TokenError
 
 import numpy as np
 
 from .plyio import read_ply, write_ply
-from .textparse import fan_triangulate
+from .textparse import fan_triangulate, split_rows
 
 POINT_SUFFIXES = (".ply", ".xyz", ".txt", ".csv", ".obj", ".npy")
 MESH_SUFFIXES = (".ply", ".obj")
@@ -86,13 +87,7 @@ def _read_obj(path, want_faces: bool):
     if not lines:
         return V, np.zeros((0, 3), dtype=np.int64)
     block = re.sub(rb"/\S*", b"", b"\n".join(lines))  # keep the vertex index of v/vt/vn
-    block = re.sub(rb"(?m)^ | $", b"", re.sub(rb"[ \t\r]+", b" ", block))
-    rows = np.array(block.split(b"\n"))
-    counts = np.where(np.char.str_len(rows) > 0, np.char.count(rows, b" ") + 1, 0)
-    try:
-        idx = np.array(block.split(), dtype=bytes).astype(np.int64)
-    except ValueError as exc:
-        _fail(path, f"bad face index: {exc}")
+    idx, counts = split_rows(path, block, np.int64, "bad face index")
     if np.any(idx == 0):
         _fail(path, "face index 0 (OBJ indices start at 1)")
     if np.any(idx < 0):  # relative to the vertices read so far
@@ -103,9 +98,9 @@ def _read_obj(path, want_faces: bool):
 
 
 def _read_npy(path) -> np.ndarray:
-    try:
+    try:  # memory-mapped: a header that declares more than the file holds fails, allocates nothing
         arr = np.load(path, mmap_mode="r", allow_pickle=False)
-    except (ValueError, EOFError) as exc:
+    except (ValueError, EOFError, SyntaxError, TypeError, TokenError) as exc:  # a corrupt header
         _fail(path, f"not a readable .npy array: {exc}")
     if not isinstance(arr, np.ndarray) or arr.dtype.kind not in "biuf":
         _fail(path, "the .npy file must hold a numeric array")

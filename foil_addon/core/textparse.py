@@ -29,14 +29,23 @@ def parse_rows(path, rows: list, ncols: int | None, first_line: int = 0):
             _fail(path, f"expected {len(rows)} rows of {ncols} values after line {first_line}, "
                         f"got shape {values.shape}")
         return values
-    norm = re.sub(rb"[ \t\r\f\v]+", b" ", b"\n".join(rows))
+    return split_rows(path, b"\n".join(rows), np.float64, f"bad numeric data after line {first_line}")
+
+
+def split_rows(path, block: bytes, dtype, what: str):
+    """(flat values, counts per line) of the whitespace-separated numbers of ``block``'s lines.
+
+    Shared by PLY list elements and OBJ faces. A token that is not a ``dtype`` number (text, or
+    an integer beyond int64) raises ValueError starting with ``what``.
+    """
+    norm = re.sub(rb"[ \t\r\f\v]+", b" ", block)
     norm = re.sub(rb"(?m)^ | $", b"", norm)
     lines = np.array(norm.split(b"\n"))
     counts = np.where(np.char.str_len(lines) > 0, np.char.count(lines, b" ") + 1, 0)
     try:
-        flat = np.array(norm.split(), dtype=bytes).astype(np.float64)
-    except ValueError as exc:
-        _fail(path, f"bad numeric data after line {first_line}: {exc}")
+        flat = np.array(norm.split(), dtype=bytes).astype(dtype)
+    except (ValueError, OverflowError) as exc:
+        _fail(path, f"{what}: {exc}")
     return flat, counts.astype(np.int64)
 
 

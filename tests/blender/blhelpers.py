@@ -7,6 +7,9 @@ from types import SimpleNamespace
 
 import bpy
 import numpy as np
+import pytest
+
+from foil_addon.ops_wrap import WrapOperator
 
 REPO = Path(__file__).resolve().parents[2]
 SHARED_MODELS = REPO.parent / "shared" / "models"
@@ -50,3 +53,48 @@ def edge_face_counts(mesh) -> np.ndarray:
 
 def fake_event(kind: str, value: str = "PRESS"):
     return SimpleNamespace(type=kind, value=value)
+
+
+class FOIL_OT_wrap_modal_probe(WrapOperator, bpy.types.Operator):
+    """The real operator (its mixin: see ops_wrap.WrapOperator), whose ``execute`` calls the real ``invoke`` (no window events under the
+    bpy module) and keeps the running instance, so a test can call ``modal`` as Blender would."""
+
+    bl_idname = "foil.wrap_modal_probe"
+    bl_label = "Wrap (modal test probe)"
+    running = []
+
+    def execute(self, context):
+        FOIL_OT_wrap_modal_probe.running.append(self)
+        return self.invoke(context, fake_event("NONE"))
+
+
+#: small parameters for modal runs: a few hundred iterations at most
+MODAL_SMALL = dict(resolution=42, subdivisions=1, max_iterations=400)
+
+
+@pytest.fixture
+def probe(empty_file):
+    """``start(name="Box", points=paper_box(), **params)`` starts a modal wrap of a new mesh object
+    and returns the running operator instance."""
+    bpy.utils.register_class(FOIL_OT_wrap_modal_probe)
+    FOIL_OT_wrap_modal_probe.running.clear()
+
+    def start(name: str = "Box", points=None, **params):
+        mesh_object(name, paper_box() if points is None else points)
+        set_params(bpy.context.scene, **{**MODAL_SMALL, **params})
+        assert bpy.ops.foil.wrap_modal_probe(source=name) == {"RUNNING_MODAL"}
+        return FOIL_OT_wrap_modal_probe.running[-1]
+
+    yield start
+    bpy.ops.wm.read_homefile(use_empty=True)  # frees the leftover modal handlers (calls cancel())
+    FOIL_OT_wrap_modal_probe.running.clear()
+    bpy.utils.unregister_class(FOIL_OT_wrap_modal_probe)
+
+
+def run_modal(op, max_ticks: int = 5000) -> set:
+    """Send TIMER events until the modal run ends; returns what ``modal`` returned last."""
+    for _ in range(max_ticks):
+        ret = op.modal(bpy.context, fake_event("TIMER"))
+        if ret != {"PASS_THROUGH"}:
+            return ret
+    raise AssertionError(f"the modal run did not end within {max_ticks} ticks")

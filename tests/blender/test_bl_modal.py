@@ -1,46 +1,17 @@
 """The interactive (modal) path, driven with synthetic events.
 
-Under the bpy module there are no window events, so ``INVOKE_DEFAULT`` runs ``execute``. A test
-subclass of the real operator calls the real ``invoke`` from ``execute`` (with a fake event) and
-keeps the running instance, on which the test then calls the real ``modal`` with fake TIMER and
-ESC events, as Blender's event loop would.
+Under the bpy module there are no window events, so ``INVOKE_DEFAULT`` runs ``execute``. The
+``probe`` fixture (blhelpers) registers a subclass of the real operator that calls the real
+``invoke`` from ``execute`` and keeps the running instance, on which the test then calls the real
+``modal`` with fake TIMER and ESC events, as Blender's event loop would.
 """
 
 import bpy
 import pytest
 
-from blhelpers import fake_event, mesh_object, paper_box, set_params
+from blhelpers import fake_event, probe  # noqa: F401 (probe is a fixture)
 import foil_addon
-from foil_addon import api, job
-from foil_addon.ops_wrap import FOIL_OT_wrap
-
-
-class FOIL_OT_wrap_modal_probe(FOIL_OT_wrap):
-    bl_idname = "foil.wrap_modal_probe"
-    bl_label = "Wrap (modal test probe)"
-    running = []
-
-    def execute(self, context):
-        FOIL_OT_wrap_modal_probe.running.append(self)
-        return self.invoke(context, fake_event("NONE"))
-
-
-@pytest.fixture
-def probe(empty_file):
-    bpy.utils.register_class(FOIL_OT_wrap_modal_probe)
-    FOIL_OT_wrap_modal_probe.running.clear()
-
-    def start(**params):
-        mesh_object("Box", paper_box())
-        set_params(bpy.context.scene, **{"resolution": 42, "subdivisions": 1,
-                                         "max_iterations": 400, **params})
-        assert bpy.ops.foil.wrap_modal_probe() == {"RUNNING_MODAL"}
-        return FOIL_OT_wrap_modal_probe.running[-1]
-
-    yield start
-    bpy.ops.wm.read_homefile(use_empty=True)  # frees the leftover modal handlers (calls cancel())
-    FOIL_OT_wrap_modal_probe.running.clear()
-    bpy.utils.unregister_class(FOIL_OT_wrap_modal_probe)
+from foil_addon import job
 
 
 def objects():

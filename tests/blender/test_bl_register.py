@@ -12,7 +12,8 @@ def _state():
         wm_prop=hasattr(bpy.types.WindowManager, "foil_status"),
         operator=hasattr(bpy.types, "FOIL_OT_wrap"),
         panel=hasattr(bpy.types, "FOIL_PT_main"),
-        handler=handlers.stop_wraps_on_load in bpy.app.handlers.load_pre,
+        **{f"handler_{name}": handler in getattr(bpy.app.handlers, name)
+           for name, handler in handlers.HANDLERS},
         cli=cli._handle is not None,
     )
 

@@ -1,0 +1,79 @@
+"""The blow-up guard: parameters that break the CFL bound or let the dynamics diverge are caught,
+the run stops, the message names the parameter to change, and the result is the last valid state.
+
+What the core does not catch yet is marked xfail(strict=True) with what is missing.
+"""
+
+import numpy as np
+import pytest
+
+from foil_addon.core import FoilParams, FoilSimulation, wrap
+from robust_strategies import assert_valid_foil
+
+CLOUD = np.random.default_rng(1).normal(size=(300, 3))
+SMALL = dict(resolution=42, subdivisions=0, max_iterations=120)
+
+
+def assert_stopped_naming(result, *names) -> None:
+    assert not result.converged
+    assert any(name in result.message for name in names), result.message
+    assert_valid_foil(result, CLOUD)
+
+
+@pytest.mark.parametrize("integrator", ["euler", pytest.param("semi-implicit", marks=pytest.mark.xfail(
+    strict=True, reason="the implicit solve absorbs time_step=1e300: no overflow, the run chatters "
+    "to max_iterations and the message asks to raise max_iterations, not to lower time_step"))])
+@pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning", "ignore:invalid value:RuntimeWarning")
+def test_a_time_step_that_overflows_stops_with_the_last_valid_state(integrator):
+    result = wrap(CLOUD, FoilParams(**SMALL, integrator=integrator, time_step=1e300))
+    assert "diverged" in result.message
+    assert_stopped_naming(result, "time_step")
+    assert result.iterations < SMALL["max_iterations"], "stopped at once, not at the cap"
+
+
+def test_divergence_mid_run_rolls_back_to_the_last_checkpoint():
+    sim = FoilSimulation(CLOUD, FoilParams(**SMALL, epsilon=1e-12))  # still running after 25
+    for _ in range(25):
+        sim.step()
+    checkpoint_iteration, _level, checkpoint_x = sim._checkpoint[:3]
+    sim.v[:] = np.inf                      # what an overflowing force would leave behind
+    info = sim.step()
+    assert sim.done and np.isnan(info.max_displacement)
+    assert np.array_equal(sim.x, checkpoint_x), "the state kept is the last validated one"
+    result = sim.result()
+    assert result.stats["iteration"].max() <= max(checkpoint_iteration, sim.iteration)
+    assert "lower time_step or pressure, or raise damping" in result.message
+    assert_valid_foil(result, CLOUD)
+
+
+@pytest.mark.parametrize("field, value", [("damping", 0.0), ("time_step", 0.0), ("pressure", 0.0),
+                                          ("pressure", float("inf")), ("time_step", float("nan"))])
+def test_impossible_physics_is_refused_naming_the_field(field, value):
+    with pytest.raises(ValueError, match=f"FoilParams.{field}"):
+        FoilParams(**{field: value})
+
+
+@pytest.mark.xfail(strict=True, reason="no CFL check of a user time_step: explicit Euler at 20x the "
+                   "bound chatters (the 0.25-edge step cap hides the blow-up) until max_iterations, "
+                   "and the message asks to raise max_iterations instead of naming time_step. "
+                   "Missing: compare time_step with 2/omega_max in levels.Level.build, or detect "
+                   "energy growth in simulation.step, and stop with a message naming time_step")
+def test_explicit_euler_far_above_the_cfl_bound_names_time_step():
+    result = wrap(CLOUD, FoilParams(**SMALL, integrator="euler", time_step=10.0))
+    assert_stopped_naming(result, "time_step")
+
+
+@pytest.mark.xfail(strict=True, reason="undamped explicit Euler is unstable, but the step cap keeps "
+                   "it bounded: it runs to max_iterations and the message does not name damping. "
+                   "Missing: energy-growth (or oscillation) detection in simulation.step")
+def test_explicit_euler_without_damping_names_damping():
+    result = wrap(CLOUD, FoilParams(**SMALL, integrator="euler", damping=1e-9, time_step=5.0))
+    assert_stopped_naming(result, "damping")
+
+
+@pytest.mark.xfail(strict=True, reason="huge pressure makes every validation fail; after "
+                   "MAX_RETREATS the level ends stalled and _level_converged sets no message on the "
+                   "final level, so the result says 'running' (simulation.py, the stalled branch)")
+def test_huge_pressure_names_pressure():
+    result = wrap(CLOUD, FoilParams(**SMALL, pressure=1e6))
+    assert_stopped_naming(result, "pressure")

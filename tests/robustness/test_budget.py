@@ -1,0 +1,69 @@
+"""Memory budget (foil_addon/core/budget.py): a wrap too big for the ceiling is refused before
+anything is allocated, with what to change; the estimate bounds what real runs use."""
+
+import tracemalloc
+
+import numpy as np
+import pytest
+
+from foil_addon.core import FoilParams, FoilSimulation, budget, wrap
+
+
+def test_two_million_points_are_refused_up_front_saying_how_to_proceed():
+    with pytest.raises(ValueError, match=r"decimate the cloud to at most [\d,]+ points") as info:
+        budget.check_memory(2_000_000, FoilParams())
+    assert "2.0 GiB" in str(info.value) and "2,000,000 points" in str(info.value)
+    fits = int(str(info.value).split("at most ")[1].split(" points")[0].replace(",", ""))
+    assert budget.check_memory(fits, FoilParams(target_vertices=20_000)).total <= budget.DEFAULT_CEILING
+
+
+def test_the_ceiling_is_a_keyword_and_the_hint_matches_the_cause():
+    long_recording = FoilParams(target_vertices=200_000, max_iterations=4000, max_frames=2000)
+    with pytest.raises(ValueError, match="lower max_frames"):
+        budget.check_memory(10_000, long_recording)
+    assert budget.check_memory(10_000, long_recording, ceiling=100 * budget.GIB).frames == 2001
+    with pytest.raises(ValueError, match="lower target_vertices"):
+        budget.check_memory(10_000, FoilParams(target_vertices=4_000_000, max_frames=2))
+
+
+def test_a_long_recording_is_estimated_with_its_stride():
+    est = budget.estimate(5000, FoilParams(target_vertices=50_000, max_iterations=1000,
+                                           max_frames=1010), shape_keys=True)
+    assert 1001 < est.frames <= 1011 and est.stride == 1 and 45_000 < est.vertices < 55_000
+    assert est.recording == est.frames * est.vertices * (budget.BYTES_PER_FRAME_VERTEX
+                                                         + budget.SHAPE_KEY_BYTES_PER_VERTEX)
+    assert "one every 1 iteration" in est.describe() and "GiB" in est.describe()
+
+
+@pytest.mark.parametrize("kw", [dict(resolution=642, subdivisions=1),
+                                dict(target_vertices=3000), dict(resolution=500, subdivisions=0)])
+def test_the_vertex_count_is_the_simulations_own(kw):
+    points = np.random.default_rng(0).normal(size=(3000, 3))
+    sim = FoilSimulation(points, FoilParams(**kw, epsilon=100.0))  # every level ends at once
+    while not sim.done:
+        sim.step()
+    assert budget.final_vertices(len(points), sim.params) == len(sim.positions)
+
+
+def test_the_frame_count_and_stride_bound_the_recorder():
+    points = np.random.default_rng(1).normal(size=(500, 3))
+    p = FoilParams(resolution=200, subdivisions=0, max_iterations=300, epsilon=1e-12,
+                   record_every=3, max_frames=40)
+    sim = FoilSimulation(points, p)
+    held = 0
+    while not sim.done:
+        sim.step()
+        held = max(held, len(sim._frames))
+    frames, stride = budget.recorded_frames(p)
+    assert held <= frames and sim._stride == stride
+
+
+def test_a_real_run_stays_within_its_estimate():
+    points = np.random.default_rng(2).normal(size=(20_000, 3))
+    p = FoilParams(resolution=3000, subdivisions=0, max_iterations=40, max_frames=41)
+    est = budget.estimate(len(points), p)
+    tracemalloc.start()
+    wrap(points, p)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert est.total / 20 < peak <= est.total, (peak, est)

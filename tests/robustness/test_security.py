@@ -1,0 +1,70 @@
+"""No network, no code run from data, no permission the add-on does not use (issue 5, Security)."""
+
+import ast
+import json
+import re
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from foil_addon import presets
+
+ROOT = Path(__file__).resolve().parents[2]
+ADDON_FILES = sorted((ROOT / "foil_addon").rglob("*.py")) + [ROOT / "__init__.py"]
+FORBIDDEN_MODULES = {"socket", "urllib", "requests", "http", "subprocess", "ftplib", "pickle",
+                     "marshal", "shelve"}
+FORBIDDEN_CALLS = {"eval", "exec", "compile", "__import__"}
+
+
+@pytest.mark.parametrize("path", ADDON_FILES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_no_network_processes_or_code_from_data(path):
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names = [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.level == 0:
+            names = [node.module or ""]
+        else:
+            names = []
+        for name in names:
+            assert name.split(".")[0] not in FORBIDDEN_MODULES, f"{path.name} imports {name}"
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+            assert node.func.id not in FORBIDDEN_CALLS, f"{path.name} calls {node.func.id}()"
+        if isinstance(node, ast.Attribute):
+            assert node.attr not in {"system", "popen"}, f"{path.name} uses .{node.attr}"
+
+
+def test_presets_are_json_data(tmp_path):
+    source = (ROOT / "foil_addon" / "presets.py").read_text()
+    assert "json.load" in source and "import" not in source.split("json.load")[1][:200]
+    data = json.loads((ROOT / "foil_addon" / "presets.json").read_text())
+    assert presets.load_presets() == data
+
+
+@pytest.mark.parametrize("preset, message", [
+    ({"Bad": {"params": {"pressure": 1, "__import__('os')": 1}}}, "unknown Foil parameter"),
+    # rejected, but the message does not name the field (paramspec.clean_value): see the report
+    ({"Bad": {"params": {"pressure": "__import__('os').system('x')"}}}, "preset 'Bad'"),
+    ({"Bad": {"params": {"max_iterations": -5}}}, "max_iterations"),
+    ({"Bad": {"params": {"integrator": "rk4"}}}, "integrator"),
+    ({"Bad": {"description": "no params"}}, "needs a 'params' object"),
+    ({"Bad": ["not", "an", "object"]}, "needs a 'params' object"),
+])
+def test_presets_with_unknown_keys_or_values_are_rejected(tmp_path, preset, message):
+    path = tmp_path / "presets.json"
+    path.write_text(json.dumps(preset))
+    with pytest.raises(ValueError, match=re.escape(message)):
+        presets.load_presets(str(path))
+
+
+def test_the_manifest_declares_only_the_files_permission_the_command_uses():
+    manifest = tomllib.loads((ROOT / "blender_manifest.toml").read_text())
+    permissions = manifest.get("permissions", {})
+    assert set(permissions) <= {"files"}, f"undeclared use or unused permission: {permissions}"
+    writers = [p for p in ADDON_FILES if re.search(r"save_as_mainfile|write_mesh\(|open\([^)]*['\"]w",
+                                                    p.read_text(encoding="utf-8"))]
+    # files are written only by the command line (to the path the user gave) and the core's IO
+    assert {p.name for p in writers} <= {"cli.py", "pointio.py", "plyio.py"}, writers
+    assert ("files" in permissions) == bool(writers)
+    assert "network" not in permissions
