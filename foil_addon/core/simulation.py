@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from . import contact, forces, integrate
+from . import budget, contact, forces, integrate
 from .cloud import Cloud, validate_points
 from .containment import Containment
 from .folds import fold_guard
@@ -54,6 +54,7 @@ class FoilSimulation:
     def __init__(self, points, params: FoilParams | None = None):
         raw = validate_points(points)
         self.params = params if params is not None else FoilParams()
+        budget.check_memory(len(raw), self.params)   # refuse up front what would not fit
         self.cloud = Cloud.from_points(raw)
         self.resolved = resolve_params(self.params, self.cloud)
         self.plan = plan_levels(self.params, self.cloud)
