@@ -23,6 +23,8 @@ COARSE_VERTICES = 1000          # vertices aimed at on the coarsest level
 STRING_STEP = 0.3               # strings are sampled every this many foil edges
 PRESSURE_LENGTH = 4.0           # unit pressure bends the foil to ~this many spacings (or edges)
 SEMI_IMPLICIT_DT_FACTOR = 4.0   # the semi-implicit step is this many times the CFL bound
+SEMI_IMPLICIT_DT_LIMIT = 100.0  # a user step beyond this many CFL bounds is refused: the
+                                # linearised solve no longer describes the motion
 
 
 @dataclass(frozen=True)
@@ -102,6 +104,23 @@ class Level:
     around: np.ndarray | None = None    # faces around each vertex, for point-face contact
     edge_faces: np.ndarray | None = None  # (e, 2) the faces on each edge, for the fold guard
     stiffness_matrix: sp.csr_matrix | None = None
+    cfl: float = np.inf                 # 2 / omega_max at the start of the level
+
+    def time_step_problem(self, r: "Resolved") -> str:
+        """Why the user's ``time_step`` (or damping) cannot be stable here, or ''."""
+        if r.time_step is None:
+            return ""
+        euler = r.integrator == "euler"
+        limit = self.cfl if euler else SEMI_IMPLICIT_DT_LIMIT * self.cfl
+        damped = not euler or self.damping * self.dt / r.mass <= 2.0
+        if self.dt <= limit and damped:
+            return ""
+        bound = "2/omega_max" if euler else f"{SEMI_IMPLICIT_DT_LIMIT:g} x 2/omega_max"
+        why = "" if damped else (f", and damping x time_step / mass = "
+                                 f"{self.damping * self.dt / r.mass:.3g} must stay below 2")
+        return (f"stopped before the dynamics diverged: time_step={self.dt:.3g} is above the stable "
+                f"bound {limit:.3g} ({bound} for this stiffness and mass{why}). Lower time_step, "
+                f"or leave time_step and damping unset for the stable defaults.")
 
     def self_gap(self, mean_edge: float) -> float:
         return 0.75 * mean_edge
@@ -130,4 +149,5 @@ class Level:
             damping = critical if r.integrator != "euler" else min(critical, r.mass / dt)
         return cls(topo=topo, obstacles=obstacles, foil_spacing=mean_edge, around=vertex_faces(topo),
                    edge_faces=edge_face_pairs(face_edge_index(topo), len(topo.edges)),
-                   pressure=r.pressure / (PRESSURE_LENGTH * max(cloud.spacing, mean_edge)), dt=dt, damping=damping)
+                   pressure=r.pressure / (PRESSURE_LENGTH * max(cloud.spacing, mean_edge)), dt=dt,
+                   damping=damping, cfl=cfl)

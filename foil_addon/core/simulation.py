@@ -214,6 +214,9 @@ class FoilSimulation:
             if not self._stalled and not self._validate():
                 self._rollback()
                 self._stalled = True
+                self.message = self.message or (
+                    "the foil could not settle without passing through itself; the last valid "
+                    "state is kept. Lower pressure or raise stiffness, or increase resolution.")
             topology_changed = self._level_converged()
         elif self.iteration >= self.params.max_iterations:
             if not self._validate():
@@ -236,6 +239,10 @@ class FoilSimulation:
         topo = Topology.from_faces(faces, len(self.x))
         self.level = Level.build(topo, self.x, self.cloud, self.resolved, self.plan, self.level_index)
         self.containment.enter_level(topo, self.level.around)
+        problem = self.level.time_step_problem(self.resolved)
+        if problem:     # the state so far is valid: keep it rather than run into a blow-up
+            self.done = True
+            self.message = problem
 
     def _validate(self) -> bool:
         """Exact self-intersection test; a valid state becomes the checkpoint to fall back to."""

@@ -20,9 +20,7 @@ def assert_stopped_naming(result, *names) -> None:
     assert_valid_foil(result, CLOUD)
 
 
-@pytest.mark.parametrize("integrator", ["euler", pytest.param("semi-implicit", marks=pytest.mark.xfail(
-    strict=True, reason="the implicit solve absorbs time_step=1e300: no overflow, the run chatters "
-    "to max_iterations and the message asks to raise max_iterations, not to lower time_step"))])
+@pytest.mark.parametrize("integrator", ["euler", "semi-implicit"])
 @pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning", "ignore:invalid value:RuntimeWarning")
 def test_a_time_step_that_overflows_stops_with_the_last_valid_state(integrator):
     result = wrap(CLOUD, FoilParams(**SMALL, integrator=integrator, time_step=1e300))
@@ -53,20 +51,14 @@ def test_impossible_physics_is_refused_naming_the_field(field, value):
         FoilParams(**{field: value})
 
 
-@pytest.mark.xfail(strict=True, reason="no CFL check of a user time_step: explicit Euler at 20x the "
-                   "bound chatters (the 0.25-edge step cap hides the blow-up) until max_iterations, "
-                   "and the message asks to raise max_iterations instead of naming time_step. "
-                   "Missing: compare time_step with 2/omega_max in levels.Level.build, or detect "
-                   "energy growth in simulation.step, and stop with a message naming time_step")
 def test_explicit_euler_far_above_the_cfl_bound_names_time_step():
+    """Level.build compares a user time_step with 2/omega_max (the step cap would hide the blow-up)."""
     result = wrap(CLOUD, FoilParams(**SMALL, integrator="euler", time_step=10.0))
     assert_stopped_naming(result, "time_step")
 
 
-@pytest.mark.xfail(strict=True, reason="undamped explicit Euler is unstable, but the step cap keeps "
-                   "it bounded: it runs to max_iterations and the message does not name damping. "
-                   "Missing: energy-growth (or oscillation) detection in simulation.step")
 def test_explicit_euler_without_damping_names_damping():
+    """Above the bound and undamped: the refusal names both knobs."""
     result = wrap(CLOUD, FoilParams(**SMALL, integrator="euler", damping=1e-9, time_step=5.0))
     assert_stopped_naming(result, "damping")
 
@@ -77,3 +69,12 @@ def test_explicit_euler_without_damping_names_damping():
 def test_huge_pressure_names_pressure():
     result = wrap(CLOUD, FoilParams(**SMALL, pressure=1e6))
     assert_stopped_naming(result, "pressure")
+
+
+@pytest.mark.parametrize("integrator", ["euler", "semi-implicit"])
+def test_a_time_step_inside_the_bound_is_accepted(integrator):
+    cfl = FoilSimulation(CLOUD, FoilParams(**SMALL, integrator=integrator)).level.cfl
+    sim = FoilSimulation(CLOUD, FoilParams(**SMALL, integrator=integrator, time_step=0.5 * cfl))
+    assert not sim.done and sim.level.dt == 0.5 * cfl
+    info = sim.step()
+    assert info.iteration == 1 and np.isfinite(info.max_displacement)
