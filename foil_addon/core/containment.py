@@ -20,13 +20,11 @@ from typing import NamedTuple
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .mesh import Topology, edge_lengths, face_edge_index, face_normals_areas
+from .mesh import Topology, face_edge_index, face_normals_areas
 
 GUARD_ROUNDS = 4    # rounds of putting faces back before the whole step is undone
 LOST_ALLOWANCES = 10 # a survey gives up on points farther outside than this many allowances
 GIVE_UP = 3         # whole steps undone in a row before the points to blame are let go
-WALK_HOPS = 4       # steps of the walk that follows each point's nearest foil vertex
-WALK_TRUST = 1.0    # mean edges: a walk ending farther from its point is checked
 
 
 def _dot(u, v):
@@ -139,7 +137,7 @@ def neighbour_table(topo: Topology) -> np.ndarray:
 class Containment:
     """Per-point bookkeeping of the invariant; ``guard`` repairs a proposed step in place.
 
-    Each point remembers its nearest foil vertex (followed across steps by walking the mesh) and
+    Each point remembers its nearest foil vertex (from a k-d tree at its last test) and
     its depth at its last test. It is tested again once the foil within two rings of that vertex
     may have travelled as far as the depth: ``travel`` sums every vertex's displacements.
     """
@@ -178,38 +176,21 @@ class Containment:
         """
         _, self.nearest = cKDTree(x).query(self.points, k=1, workers=-1)
         ids = np.arange(len(self.points))
-        self.depth = self._test(x, ids, exact=True).depth
+        self.depth = self._test(x, ids).depth
         self.stamp = self._near(self.travel, np.min)[self.nearest]
         self.lost = self.depth < -LOST_ALLOWANCES * self.allowance
 
-    def _test(self, x, ids, exact: bool = False):
+    def _test(self, x, ids):
         """Signed depths of points ``ids`` and their closest faces; updates their nearest vertex.
 
-        With ``exact`` every point found outside is checked against its true nearest vertex.
+        The nearest vertex comes from a k-d tree every time: a walk along the mesh from the last
+        one is cheaper but stops on the wrong sheet where two sheets of foil are within an edge,
+        and a point judged there can leave unseen.
         """
         topo, around, face_edges = self.level
-        p, v = self.points[ids], self.nearest[ids]
-        rows = np.arange(len(v))
-        for _ in range(WALK_HOPS):
-            cand = self.ring[v]
-            gap = x[cand] - p[:, None]
-            step = cand[rows, np.argmin(np.einsum("qdk,qdk->qd", gap, gap), axis=1)]
-            if np.array_equal(step, v):
-                break
-            v = step
-        normals = pseudo_normals(x, topo, face_edges)
-        found = signed_depths(x, topo, around, face_edges, p, v, normals)
-        # A walk can stop at a local minimum (two sheets of foil close together): where it ends far
-        # from the point (or, if asked, finds it outside), ask a k-d tree for the nearest vertex.
-        check = np.linalg.norm(x[v] - p, axis=1) > WALK_TRUST * edge_lengths(x, topo.edges).mean()
-        if exact:
-            check |= found.depth < -self.allowance
-        check = np.flatnonzero(check)
-        if len(check):
-            _, v[check] = cKDTree(x).query(p[check], k=1)
-            again = signed_depths(x, topo, around, face_edges, p[check], v[check], normals)
-            for field, values in zip(found, again):
-                field[check] = values
+        p = self.points[ids]
+        _, v = cKDTree(x).query(p, k=1)
+        found = signed_depths(x, topo, around, face_edges, p, v)
         self.nearest[ids] = v
         return found
 
@@ -241,7 +222,7 @@ class Containment:
         for round_ in range(GUARD_ROUNDS + 1):
             if len(due) == 0:
                 break
-            found = self._test(x, due, exact=round_ == GUARD_ROUNDS)
+            found = self._test(x, due)
             self.depth[due] = found.depth
             self.stamp[due] = before[self.nearest[due]]
             bad = found.depth < limit
