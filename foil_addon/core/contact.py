@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .mesh import Topology, face_normals_areas
+from .mesh import Topology, face_normals_areas, row_table
 
 SUPPORT_NEIGHBOURS = 16
 
@@ -136,13 +136,7 @@ def tangential_smoothing(x: np.ndarray, normals: np.ndarray, free: np.ndarray, t
 
 def vertex_faces(topo: Topology) -> np.ndarray:
     """(n, d) faces around each vertex, padded with -1 (d = the largest valence)."""
-    csc = topo.face_scatter.tocsr()
-    counts = np.diff(csc.indptr)
-    table = np.full((topo.n_vertices, int(counts.max())), -1, dtype=np.int64)
-    row = np.repeat(np.arange(topo.n_vertices), counts)
-    col = np.arange(len(csc.indices)) - np.repeat(csc.indptr[:-1], counts)
-    table[row, col] = csc.indices
-    return table
+    return row_table(topo.face_scatter, -1)
 
 
 def point_face_contact(x: np.ndarray, free: np.ndarray, topo: Topology, around: np.ndarray,

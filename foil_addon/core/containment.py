@@ -20,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .mesh import Topology, face_edge_index, face_normals_areas
+from .mesh import Topology, face_edge_index, face_normals_areas, row_table
 
 GUARD_ROUNDS = 4    # rounds of putting faces back before the whole step is undone
 LOST_ALLOWANCES = 10 # a survey gives up on points farther outside than this many allowances
@@ -86,15 +86,12 @@ def pseudo_normals(x: np.ndarray, topo: Topology, face_edges: np.ndarray):
 class Depths(NamedTuple):
     depth: np.ndarray      # (q,) signed distance to the foil, positive inside
     face: np.ndarray       # (q,) the closest face
-    weights: np.ndarray    # (q, 3) barycentric weights of the closest point in it
-    normal: np.ndarray     # (q, 3) that face's unit normal
 
 
-def signed_depths(x, topo, around, face_edges, points, nearest, normals=None) -> Depths:
-    """Signed distances of ``points`` to the foil, with where on it each is closest.
+def signed_depths(x, topo, around, face_edges, points, nearest) -> Depths:
+    """Signed distances of ``points`` to the foil, and the face each is closest to.
 
     ``nearest`` is each point's nearest foil vertex: the faces around it are the candidates.
-    ``normals`` are ``pseudo_normals(x, ...)`` if already at hand.
     """
     cand = around[nearest]                                           # (q, d), -1 padded
     valid = cand >= 0
@@ -102,7 +99,7 @@ def signed_depths(x, topo, around, face_edges, points, nearest, normals=None) ->
     faces = cand[rows, cols]
     tri = topo.faces[faces]
     p = points[rows]
-    closest, feature, weights = closest_on_triangles(p, x[tri[:, 0]], x[tri[:, 1]], x[tri[:, 2]])
+    closest, feature, _ = closest_on_triangles(p, x[tri[:, 0]], x[tri[:, 1]], x[tri[:, 2]])
     dist = np.full(cand.shape, np.inf)
     dist[rows, cols] = np.linalg.norm(p - closest, axis=1)
     pick = np.argmin(dist, axis=1)
@@ -110,7 +107,7 @@ def signed_depths(x, topo, around, face_edges, points, nearest, normals=None) ->
     order = np.empty(cand.size, dtype=np.int64)
     order[k] = np.arange(len(k))
     chosen = order[np.arange(len(cand)) * cand.shape[1] + pick]
-    face_n, vertex_n, edge_n = normals or pseudo_normals(x, topo, face_edges)
+    face_n, vertex_n, edge_n = pseudo_normals(x, topo, face_edges)
     f, feat, tri_c = faces[chosen], feature[chosen], tri[chosen]
     corner = np.clip(feat - 1, 0, 2)
     side = np.clip(feat - 4, 0, 2)
@@ -120,18 +117,13 @@ def signed_depths(x, topo, around, face_edges, points, nearest, normals=None) ->
     gap = points - closest[chosen]
     d = np.linalg.norm(gap, axis=1)
     sign = np.where(_dot(gap, normal) > 0, -1.0, 1.0)
-    return Depths(sign * d, f, weights[chosen], face_n[f])
+    return Depths(sign * d, f)
 
 
 def neighbour_table(topo: Topology) -> np.ndarray:
     """(n, 1 + d) each vertex followed by its neighbours, padded with the vertex itself."""
-    adj = topo.adjacency.tocsr()
-    counts = np.diff(adj.indptr)
-    table = np.repeat(np.arange(topo.n_vertices)[:, None], 1 + int(counts.max()), axis=1)
-    row = np.repeat(np.arange(topo.n_vertices), counts)
-    col = 1 + np.arange(len(adj.indices)) - np.repeat(adj.indptr[:-1], counts)
-    table[row, col] = adj.indices
-    return table
+    own = np.arange(topo.n_vertices)
+    return np.hstack([own[:, None], row_table(topo.adjacency, own)])
 
 
 class Containment:

@@ -50,6 +50,19 @@ class Topology:
         return cls(faces, edges, n_vertices, incidence, face_scatter, adjacency, degree)
 
 
+def row_table(matrix: sp.csr_matrix, fill) -> np.ndarray:
+    """(n, d) the column indices of each row of a sparse matrix, padded with ``fill`` (a scalar or
+    one value per row) to the longest row: a gather-friendly form of "faces around each vertex"."""
+    matrix = matrix.tocsr()
+    n = matrix.shape[0]
+    counts = np.diff(matrix.indptr)
+    table = np.empty((n, int(counts.max())), dtype=np.int64)
+    table[:] = np.broadcast_to(np.asarray(fill, dtype=np.int64).reshape(-1, 1), (n, 1))
+    row = np.repeat(np.arange(n), counts)
+    table[row, np.arange(len(matrix.indices)) - np.repeat(matrix.indptr[:-1], counts)] = matrix.indices
+    return table
+
+
 def face_edge_index(topo: Topology) -> np.ndarray:
     """(m, 3) index into ``topo.edges`` of the edges ab, bc, ca of every face."""
     n = topo.n_vertices
