@@ -152,27 +152,8 @@ class FoilSimulation:
         fixed_before, taken_before = self.fixed.copy(), self.taken.copy()
         snapped = contact.snap(x, self.fixed, self.snapped_point, self.taken, obst.real_tree,
                                obst.real, obst.real_ids, p.snapping_tolerance, lvl.topo)
-        # Guards: no local fold, no point left outside. Putting vertices back for one may upset
-        # the other, so they alternate, and the enclosure guard always has the last word.
-        reverted = fold_guard(x_old, x, lvl.topo.faces, lvl.edge_faces)
-        changed = None
-        for _ in range(GUARD_PASSES):
-            contained = self.containment.guard(x_old, x, taken_before, changed)
-            reverted |= contained
-            if not contained.any():
-                break
-            changed = fold_guard(x_old, x, lvl.topo.faces, lvl.edge_faces)
-            if not changed.any():
-                break
-            reverted |= changed
-        else:
-            reverted |= self.containment.guard(x_old, x, taken_before, changed)
-        undone = reverted & self.fixed & ~fixed_before
-        if undone.any():      # a snap that would let other points out is taken back
-            self.taken[self.snapped_point[undone]] = False
-            self.snapped_point[undone] = -1
-            self.fixed[undone] = False
-            snapped -= int(undone.sum())
+        reverted, unsnapped = self._guard(x_old, x, fixed_before, taken_before)
+        snapped -= unsnapped
         if snapped:
             lvl.stiffness_matrix = None
 
@@ -226,6 +207,34 @@ class FoilSimulation:
                             f"epsilon test was met; raise max_iterations or epsilon.")
         self._record(force=self.done or topology_changed)
         return self._info(displacement * self.cloud.scale, topology_changed)
+
+    def _guard(self, x_old, x, fixed_before, taken_before) -> tuple[np.ndarray, int]:
+        """The fold and enclosure guards on the step ``x_old -> x`` (in place), and the snaps they
+        took back undone. Returns the vertices put back and how many snaps were undone.
+
+        Putting vertices back for one guard may upset the other, so they alternate, and the
+        enclosure guard always has the last word.
+        """
+        faces, edge_faces = self.level.topo.faces, self.level.edge_faces
+        reverted = fold_guard(x_old, x, faces, edge_faces)
+        changed = None
+        for _ in range(GUARD_PASSES):
+            contained = self.containment.guard(x_old, x, taken_before, changed)
+            reverted |= contained
+            if not contained.any():
+                break
+            changed = fold_guard(x_old, x, faces, edge_faces)
+            if not changed.any():
+                break
+            reverted |= changed
+        else:
+            reverted |= self.containment.guard(x_old, x, taken_before, changed)
+        undone = reverted & self.fixed & ~fixed_before
+        if undone.any():      # a snap that would let other points out is taken back
+            self.taken[self.snapped_point[undone]] = False
+            self.snapped_point[undone] = -1
+            self.fixed[undone] = False
+        return reverted, int(undone.sum())
 
     def _settling(self) -> float:
         """1, or a factor that decays once the finest level has run SETTLE_AFTER iterations."""
