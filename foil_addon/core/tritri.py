@@ -4,26 +4,23 @@ Two closed triangles meet iff an edge of one meets the other (the ends of their 
 edges). An edge meets a triangle it is not coplanar with iff its ends are not strictly on one side
 of the plane and the three Pluecker orientations against the triangle's edges agree in sign
 (zeros included, so touching counts). Coplanar cases go to a 2D separating-axis test. Only signs
-of float64 determinants are used: no tolerances, no divisions.
+of orientation determinants are used (``exact.orient``: float64 with exact integer arithmetic where
+round-off could flip the sign): no tolerances, no divisions.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from .exact import orient
+
 _NEXT = [1, 2, 0]
 _DROP = np.array([[1, 2], [0, 2], [0, 1]])
 
 
-def orient(a, b, c, d) -> np.ndarray:
-    """Signed volume det[b - a, c - a, d - a] (six times the tetrahedron volume), batched."""
-    return np.einsum("...k,...k->...", b - a, np.cross(c - a, d - a))
-
-
 def plane_values(tri: np.ndarray, pts: np.ndarray) -> np.ndarray:
     """(N, k) signed plane offsets (times twice the area) of pts (N, k, 3) w.r.t. tri (N, 3, 3)."""
-    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    return np.einsum("nkc,nc->nk", pts - tri[:, None, 0], n)
+    return orient(tri[:, None, 0], tri[:, None, 1], tri[:, None, 2], pts)
 
 
 def _strictly_one_side(d: np.ndarray) -> np.ndarray:
@@ -80,8 +77,7 @@ def triangles_intersect(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
         return out
     P, Q, dP, dQ = P[cand], Q[cand], dP[cand], dQ[cand]
     # O[n, i, j] = orient(P_i, P_i+1, Q_j, Q_j+1); it is also orient(Q_j, Q_j+1, P_i, P_i+1).
-    ca = Q[:, None, :, :] - P[:, :, None, :]
-    O = np.einsum("nik,nijk->nij", P[:, _NEXT] - P, np.cross(ca, ca[:, :, _NEXT]))
+    O = orient(P[:, :, None], P[:, _NEXT][:, :, None], Q[:, None, :], Q[:, None, _NEXT])
     eP = np.stack([dP, dP[:, _NEXT]], axis=-1)  # (N, 3 edges, 2 ends)
     eQ = np.stack([dQ, dQ[:, _NEXT]], axis=-1)
     copP = (eP == 0).all(-1)

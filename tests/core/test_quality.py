@@ -311,3 +311,35 @@ def test_crumpled_mesh_early_out():
     V = np.random.default_rng(0).random((F.max() + 1, 3))  # every box overlaps many others
     assert has_self_intersection(V, F)
     assert len(self_intersections(V, F, max_pairs=10)) == 10
+
+
+def test_subdivided_mesh_has_no_self_intersection():
+    """Midpoint children lie in their parent's plane only up to round-off; a float-only sign
+    reads some of their corner touches as crossings (a randomly rotated sphere shows it)."""
+    from scipy.spatial.transform import Rotation
+    from foil_addon.core.mesh import subdivide_midpoint
+    V, F = icosphere(2, 1.0)
+    V = Rotation.random(random_state=5).apply(V) * 0.137 + [0.31, -0.07, 0.5]
+    for _ in range(2):
+        F, prolong = subdivide_midpoint(F, len(V))
+        V = prolong @ V
+    assert len(self_intersections(V, F)) == 0
+
+
+def test_exact_orientation_sign_of_nearly_coplanar_points():
+    from fractions import Fraction
+    from foil_addon.core.exact import orient
+    rng = np.random.default_rng(11)
+    a, b, c = rng.random((3, 2000, 3))
+    d = a + 0.37 * (b - a) + 0.21 * (c - a) + rng.normal(scale=1e-17, size=(2000, 3))
+    got = np.sign(orient(a, b, c, d))
+
+    def exact(p, q, r, s):
+        u, v, w = ([Fraction(float(x)) - Fraction(float(y)) for x, y in zip(t, p)] for t in (q, r, s))
+        det = (u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0])
+               + u[2] * (v[0] * w[1] - v[1] * w[0]))
+        return (det > 0) - (det < 0)
+
+    want = np.array([exact(*(t[i] for t in (a, b, c, d))) for i in range(2000)])
+    assert len(set(want.tolist())) > 1         # the cases are really on the edge
+    assert np.array_equal(got, want)
