@@ -13,7 +13,7 @@ import weakref
 import bpy
 
 from . import api, meshio
-from .core import FoilParams, FoilSimulation, budget
+from .core import FoilParams, FoilSimulation
 
 RUNNING: "weakref.WeakSet[WrapJob]" = weakref.WeakSet()
 PRINT_INTERVAL = 2.0  # seconds between progress lines in background mode
@@ -40,9 +40,10 @@ class WrapJob:
     def __init__(self, context, source, params: FoilParams, *, playback: dict,
                  replace_previous: bool = False):
         points = api.points_from_object(source, context.evaluated_depsgraph_get())  # SourceError
-        # ValueError saying how to fit, before the simulation allocates anything
-        self.estimate = budget.check_memory(len(points), params, shape_keys=True)
-        self.sim = FoilSimulation(points, params)  # ValueError naming the bad parameter
+        # ValueError naming the bad parameter, or saying how to fit the memory ceiling (before
+        # anything big is allocated)
+        self.sim = FoilSimulation(points, params, shape_keys=True)
+        self.estimate = self.sim.memory
         self.source = _Handle(source)
         self.scene = _Handle(context.scene)
         self.playback = dict(playback)

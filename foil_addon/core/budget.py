@@ -18,6 +18,10 @@ Measured (2 cores, 23 GB): 3071 bytes per point (100k vs 400k points, a 42-verte
 
 The estimate is an upper bound on the recording (every frame counted at the final vertex count)
 and a measured average for the rest; the ceiling leaves room for what it does not count.
+
+When only the recording is too big, fewer frames are kept (``Estimate.max_frames``, never fewer
+than ``MIN_FITTED_FRAMES``) rather than refusing the wrap: the result is the same foil with a
+coarser animation, and its message says so.
 """
 
 from __future__ import annotations
@@ -36,6 +40,7 @@ BYTES_PER_VERTEX = 2200         # measured 2130
 BYTES_PER_FRAME_VERTEX = 33     # measured 32.7: float32 xyz while running, in WrapResult.frames,
                                 # and the float64 frame result() maps through the levels
 SHAPE_KEY_BYTES_PER_VERTEX = 12  # Blender's float32 xyz per key point
+MIN_FITTED_FRAMES = 20          # fewer frames than this are no animation: refuse instead
 
 
 @dataclass(frozen=True)
@@ -46,6 +51,7 @@ class Estimate:
     stride: int            # iterations between recorded frames, once max_frames is reached
     simulation: int        # bytes: the foil and the cloud
     recording: int         # bytes: the frames (and shape keys, if counted)
+    max_frames: int        # the recorder's cap: params.max_frames, or fewer to fit the ceiling
 
     @property
     def total(self) -> int:
@@ -94,15 +100,31 @@ def estimate(n_points: int, params: FoilParams | None = None, *, shape_keys: boo
     per_frame_vertex = BYTES_PER_FRAME_VERTEX + (SHAPE_KEY_BYTES_PER_VERTEX if shape_keys else 0)
     return Estimate(points=n_points, vertices=vertices, frames=frames, stride=stride,
                     simulation=n_points * BYTES_PER_POINT + vertices * BYTES_PER_VERTEX,
-                    recording=frames * vertices * per_frame_vertex)
+                    recording=frames * vertices * per_frame_vertex, max_frames=params.max_frames)
+
+
+def fitted_note(params: FoilParams, est: Estimate) -> str:
+    """What the message of a run whose recording was cut to fit says, or ''."""
+    if est.max_frames >= params.max_frames:
+        return ""
+    return (f"recorded at most {est.max_frames} frames instead of max_frames={params.max_frames} "
+            f"to stay within the memory ceiling")
 
 
 def check_memory(n_points: int, params: FoilParams | None = None, *,
                  ceiling: int = DEFAULT_CEILING, shape_keys: bool = False) -> Estimate:
-    """The estimate, or ValueError (before anything is allocated) saying how to fit ``ceiling``."""
+    """The estimate, with fewer frames if that alone fits ``ceiling``; else ValueError (before
+    anything is allocated) saying how to fit."""
+    params = params or FoilParams()
     est = estimate(n_points, params, shape_keys=shape_keys)
     if est.total <= ceiling:
         return est
+    per_frame = est.recording / est.frames          # bytes of one frame at the final count
+    cap = int((ceiling - est.simulation) // per_frame) - 1   # the recorder holds cap + 1 at most
+    if cap >= MIN_FITTED_FRAMES:
+        fitted = estimate(n_points, params.replace(max_frames=cap), shape_keys=shape_keys)
+        if fitted.total <= ceiling:
+            return fitted
     hints = []
     if n_points * BYTES_PER_POINT > ceiling / 2:
         hints.append(f"decimate the cloud to at most {int(ceiling / 2 / BYTES_PER_POINT):,} points")

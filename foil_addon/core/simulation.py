@@ -51,10 +51,12 @@ class StepInfo:
 class FoilSimulation:
     """A foil contracting around ``points``; advance it with ``step()`` or iterate ``steps()``."""
 
-    def __init__(self, points, params: FoilParams | None = None):
+    def __init__(self, points, params: FoilParams | None = None, *, shape_keys: bool = False):
+        """``shape_keys``: the frames will also become shape keys (counted in the memory budget)."""
         raw = validate_points(points)
         self.params = params if params is not None else FoilParams()
-        budget.check_memory(len(raw), self.params)   # refuse up front what would not fit
+        # Refuse up front what would not fit, or record fewer frames if that is enough.
+        self.memory = budget.check_memory(len(raw), self.params, shape_keys=shape_keys)
         self.cloud = Cloud.from_points(raw)
         self.resolved = resolve_params(self.params, self.cloud)
         self.plan = plan_levels(self.params, self.cloud)
@@ -348,7 +350,7 @@ class FoilSimulation:
                            ("fixed_count", int(self.fixed.sum())), ("min_angle", min_angle),
                            ("energy", energy)):
             self._stats[key].append(value)
-        if len(self._frames) > self.params.max_frames:
+        if len(self._frames) > self.memory.max_frames:
             self._thin_frames()
 
     def _thin_frames(self) -> None:
@@ -375,7 +377,8 @@ class FoilSimulation:
             vertices=self.positions, faces=self.level.topo.faces.copy(), frames=frames,
             fixed=self.fixed.copy(), stats={k: np.asarray(v) for k, v in self._stats.items()},
             converged=self.converged, iterations=self.iteration,
-            message=self.message or "running",
+            message=" ".join(filter(None, [self.message or "running",
+                                           budget.fitted_note(self.params, self.memory)])),
             radius_of_effectiveness=self.radius_of_effectiveness * self.cloud.scale,
             params=self.resolved.in_cloud_units(self.params, self.cloud.scale),
             snapped_point=self.snapped_point.copy(), unguarded=self.containment.lost.copy())

@@ -18,12 +18,35 @@ def test_two_million_points_are_refused_up_front_saying_how_to_proceed():
 
 
 def test_the_ceiling_is_a_keyword_and_the_hint_matches_the_cause():
-    long_recording = FoilParams(target_vertices=200_000, max_iterations=4000, max_frames=2000)
-    with pytest.raises(ValueError, match="lower max_frames"):
-        budget.check_memory(10_000, long_recording)
-    assert budget.check_memory(10_000, long_recording, ceiling=100 * budget.GIB).frames == 2001
     with pytest.raises(ValueError, match="lower target_vertices"):
         budget.check_memory(10_000, FoilParams(target_vertices=4_000_000, max_frames=2))
+    long_recording = FoilParams(target_vertices=200_000, max_iterations=4000, max_frames=2000)
+    assert budget.check_memory(10_000, long_recording, ceiling=100 * budget.GIB).frames == 2001
+
+
+def test_a_recording_too_big_for_the_ceiling_keeps_fewer_frames():
+    long_recording = FoilParams(target_vertices=200_000, max_iterations=4000, max_frames=2000)
+    est = budget.check_memory(10_000, long_recording)
+    assert budget.MIN_FITTED_FRAMES <= est.max_frames < 2000 and est.frames <= est.max_frames + 1
+    assert est.total <= budget.DEFAULT_CEILING
+    # ... and as many as fit: twice as many would not.
+    assert budget.estimate(10_000, long_recording.replace(max_frames=2 * est.max_frames)).total \
+        > budget.DEFAULT_CEILING
+    assert f"at most {est.max_frames} frames" in budget.fitted_note(long_recording, est)
+    with_keys = budget.check_memory(10_000, long_recording, shape_keys=True)
+    assert with_keys.max_frames < est.max_frames
+
+
+def test_a_run_whose_recording_was_cut_says_so(monkeypatch):
+    monkeypatch.setattr(budget, "BYTES_PER_FRAME_VERTEX", 200_000)   # frames cost a fortune
+    points = np.random.default_rng(3).normal(size=(300, 3))
+    p = FoilParams(resolution=100, subdivisions=0, max_iterations=200, max_frames=400)
+    sim = FoilSimulation(points, p)
+    assert budget.MIN_FITTED_FRAMES <= sim.memory.max_frames < 200
+    for _ in sim.steps():
+        assert len(sim._frames) <= sim.memory.max_frames + 1
+    result = sim.result()
+    assert f"recorded at most {sim.memory.max_frames} frames" in result.message
 
 
 def test_a_long_recording_is_estimated_with_its_stride():
