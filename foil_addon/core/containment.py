@@ -20,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .mesh import Topology, face_edge_index, face_normals_areas, row_table
+from .mesh import Topology, edge_face_pairs, face_edge_index, row_table
 
 GUARD_ROUNDS = 4    # rounds of putting faces back before the whole step is undone
 LOST_ALLOWANCES = 10 # a survey gives up on points farther outside than this many allowances
@@ -64,23 +64,37 @@ def closest_on_triangles(p, a, b, c):
     return a + wb[:, None] * ab + wc[:, None] * ac, feature, np.stack([1.0 - wb - wc, wb, wc], axis=1)
 
 
-def pseudo_normals(x: np.ndarray, topo: Topology, face_edges: np.ndarray):
-    """Face normals (m, 3), angle-weighted vertex normals (n, 3) and edge normals (e, 3)."""
-    normals, _ = face_normals_areas(x, topo.faces)
-    corners = x[topo.faces]
-    angles = np.empty((len(topo.faces), 3))
-    for k in range(3):
-        u = corners[:, (k + 1) % 3] - corners[:, k]
-        w = corners[:, (k + 2) % 3] - corners[:, k]
-        angles[:, k] = np.arctan2(np.linalg.norm(np.cross(u, w), axis=1), _dot(u, w))
-    vertex = np.empty_like(x)
-    edge = np.empty((len(topo.edges), 3))
-    for axis in range(3):
-        weighted = angles * normals[:, axis:axis + 1]
-        vertex[:, axis] = np.bincount(topo.faces.ravel(), weighted.ravel(), minlength=len(x))
-        edge[:, axis] = np.bincount(face_edges.ravel(), np.repeat(normals[:, axis], 3),
-                                    minlength=len(topo.edges))
-    return normals, vertex, edge
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-300)
+
+
+def _vertex_pseudo_normals(x, faces, around, v):
+    """Angle-weighted normals (u, 3) of vertices ``v`` (u,) from the faces around each."""
+    valid = around[v] >= 0
+    F = faces[np.where(valid, around[v], 0)]                    # (u, d, 3)
+    k = np.argmax(F == v[:, None, None], axis=2)                # v's corner in each face
+    a, b, c = (np.take_along_axis(F, ((k + s) % 3)[..., None], axis=2)[..., 0] for s in range(3))
+    u, w = x[b] - x[a], x[c] - x[a]
+    n = np.cross(u, w)
+    angle = np.where(valid, np.arctan2(np.linalg.norm(n, axis=-1), _dot(u, w)), 0.0)
+    return (angle[..., None] * _unit(n)).sum(axis=1)
+
+
+def feature_normals(x, topo, around, face_edges, edge_faces, f, feature, corners):
+    """Pseudo-normals (q, 3) of the features points are closest to, and of no others: face ``f``
+    (feature 0), its corner (1-3: angle-weighted over the faces around it) or its edge (4-6: the
+    sum of the two faces' normals). ``corners`` = topo.faces[f]."""
+    t = x[corners]
+    out = _unit(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]))
+    rows = np.flatnonzero((feature >= 1) & (feature <= 3))
+    if len(rows):
+        v, inverse = np.unique(corners[rows, feature[rows] - 1], return_inverse=True)
+        out[rows] = _vertex_pseudo_normals(x, topo.faces, around, v)[inverse]
+    rows = np.flatnonzero(feature >= 4)
+    if len(rows):
+        T = x[topo.faces[edge_faces[face_edges[f[rows], feature[rows] - 4]]]]   # (r, 2, 3, 3)
+        out[rows] = _unit(np.cross(T[:, :, 1] - T[:, :, 0], T[:, :, 2] - T[:, :, 0])).sum(axis=1)
+    return out
 
 
 class Depths(NamedTuple):
@@ -88,10 +102,11 @@ class Depths(NamedTuple):
     face: np.ndarray       # (q,) the closest face
 
 
-def signed_depths(x, topo, around, face_edges, points, nearest) -> Depths:
+def signed_depths(x, topo, around, face_edges, edge_faces, points, nearest) -> Depths:
     """Signed distances of ``points`` to the foil, and the face each is closest to.
 
     ``nearest`` is each point's nearest foil vertex: the faces around it are the candidates.
+    ``face_edges`` and ``edge_faces`` are ``mesh.face_edge_index`` and ``mesh.edge_face_pairs``.
     """
     cand = around[nearest]                                           # (q, d), -1 padded
     valid = cand >= 0
@@ -107,13 +122,8 @@ def signed_depths(x, topo, around, face_edges, points, nearest) -> Depths:
     order = np.empty(cand.size, dtype=np.int64)
     order[k] = np.arange(len(k))
     chosen = order[np.arange(len(cand)) * cand.shape[1] + pick]
-    face_n, vertex_n, edge_n = pseudo_normals(x, topo, face_edges)
-    f, feat, tri_c = faces[chosen], feature[chosen], tri[chosen]
-    corner = np.clip(feat - 1, 0, 2)
-    side = np.clip(feat - 4, 0, 2)
-    normal = np.where((feat == 0)[:, None], face_n[f],
-                      np.where((feat <= 3)[:, None], vertex_n[tri_c[np.arange(len(f)), corner]],
-                               edge_n[face_edges[f, side]]))
+    f, feat = faces[chosen], feature[chosen]
+    normal = feature_normals(x, topo, around, face_edges, edge_faces, f, feat, tri[chosen])
     gap = points - closest[chosen]
     d = np.linalg.norm(gap, axis=1)
     sign = np.where(_dot(gap, normal) > 0, -1.0, 1.0)
@@ -150,7 +160,8 @@ class Containment:
 
     def enter_level(self, topo: Topology, around: np.ndarray) -> None:
         """Subdivision does not move the surface: depths and nearest vertices stay valid."""
-        self.level = (topo, around, face_edge_index(topo))
+        face_edges = face_edge_index(topo)
+        self.level = (topo, around, face_edges, edge_face_pairs(face_edges, len(topo.edges)))
         self.ring = neighbour_table(topo)
         self.travel = np.zeros(topo.n_vertices)
         self.stamp[:] = 0.0
@@ -179,10 +190,9 @@ class Containment:
         one is cheaper but stops on the wrong sheet where two sheets of foil are within an edge,
         and a point judged there can leave unseen.
         """
-        topo, around, face_edges = self.level
         p = self.points[ids]
         _, v = cKDTree(x).query(p, k=1)
-        found = signed_depths(x, topo, around, face_edges, p, v)
+        found = signed_depths(x, *self.level, p, v)
         self.nearest[ids] = v
         return found
 

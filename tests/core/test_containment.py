@@ -7,7 +7,7 @@ from foil_addon.core import clouds, quality, wrap, FoilParams
 from foil_addon.core.containment import Containment, closest_on_triangles, signed_depths
 from foil_addon.core.contact import vertex_faces
 from foil_addon.core.distance import point_triangle_sq
-from foil_addon.core.mesh import Topology, face_edge_index
+from foil_addon.core.mesh import Topology, edge_face_pairs, face_edge_index
 from foil_addon.core.sphere import initial_foil
 from foil_addon.core.winding import winding_numbers_exact
 from scipy.spatial import cKDTree
@@ -31,13 +31,18 @@ def _sphere(n=400):
     return x, topo, vertex_faces(topo)
 
 
-def test_signs_agree_with_the_winding_number_near_the_surface():
+@pytest.mark.parametrize("bumps", [0.0, 0.04])
+def test_signs_agree_with_the_winding_number_near_the_surface(bumps):
+    """On the sphere and on a bumpy one (saddles and dents: vertex and edge pseudo-normals)."""
     x, topo, around = _sphere()
     rng = np.random.default_rng(0)
-    dirs = rng.normal(size=(2000, 3))
-    q = dirs / np.linalg.norm(dirs, axis=1)[:, None] * rng.uniform(0.9, 1.1, size=(2000, 1))
+    x = x * (1.0 + bumps * rng.uniform(-1, 1, size=(len(x), 1)))
+    dirs = rng.normal(size=(4000, 3))
+    q = dirs / np.linalg.norm(dirs, axis=1)[:, None] * rng.uniform(0.95, 1.05, size=(4000, 1))
     _, nearest = cKDTree(x).query(q)
-    depth = signed_depths(x, topo, around, face_edge_index(topo), q, nearest).depth
+    face_edges = face_edge_index(topo)
+    depth = signed_depths(x, topo, around, face_edges, edge_face_pairs(face_edges, len(topo.edges)),
+                          q, nearest).depth
     inside = winding_numbers_exact(x, topo.faces, q) > 0.5
     clear = np.abs(depth) > 1e-9
     assert np.array_equal(depth[clear] > 0, inside[clear])
