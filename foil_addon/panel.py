@@ -71,13 +71,18 @@ def _estimate(context, settings) -> str | None:
         obj = settings.source or resolve_source(context)
         data = getattr(obj, "data", None)
         count = len(data.vertices) if obj.type == "MESH" else len(getattr(data, "points", ()))
-        est = budget.estimate(count, props.params_from_settings(settings), shape_keys=True)
+        params = props.params_from_settings(settings)
+        est = budget.estimate(count, params, shape_keys=True)
     except (ValueError, AttributeError):
         return None
     if count < 4:
         return None
-    warning = (" - over the limit: decimate, or lower target vertices or max frames"
-               if est.total > budget.DEFAULT_CEILING else "")
+    try:
+        est = budget.check_memory(count, params, shape_keys=True)
+        warning = (f" - fewer frames ({est.max_frames}) to fit memory"
+                   if est.max_frames < params.max_frames else "")
+    except ValueError:
+        warning = " - over the limit: decimate, or lower target vertices or max frames"
     return f"Estimate: {est.describe()}{warning}"
 
 

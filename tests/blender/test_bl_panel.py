@@ -71,3 +71,22 @@ def test_all_panels_draw(empty_file, running):
         assert spec.name in drawn and (not spec.nullable or spec.auto_name in drawn)
     for name in ("source", "frames_per_iteration", "playback_stride", "replace_previous", "on_cancel"):
         assert name in drawn and name in settings.bl_rna.properties
+
+
+@pytest.mark.parametrize("target, frames, expect", [
+    (3000, 400, None),                      # fits as asked
+    (300_000, 400, "fewer frames"),         # fits by recording fewer frames
+    (4_000_000, 2, "over the limit"),       # does not fit at all
+])
+def test_the_estimate_says_how_the_next_wrap_fits_memory(empty_file, target, frames, expect):
+    from foil_addon import props
+    obj = mesh_object("Box", paper_box())
+    settings = bpy.context.scene.foil
+    settings.source = obj
+    props.settings_from_values(settings, {"target_vertices": target, "max_frames": frames})
+    text = panel._estimate(bpy.context, settings)
+    assert text.startswith("Estimate: 12 points")
+    if expect is None:
+        assert " - " not in text
+    else:
+        assert expect in text
