@@ -158,20 +158,22 @@ class Containment:
         self.undone = False                 # the last guard had to undo its whole step
         self.undone_streak = 0
 
-    def enter_level(self, topo: Topology, around: np.ndarray) -> None:
-        """Subdivision does not move the surface: depths and nearest vertices stay valid."""
+    def enter_level(self, topo: Topology, around: np.ndarray, x: np.ndarray) -> None:
+        """A new topology for the foil ``x``: every point is tested again. The depths on record
+        may date from long before (a point far inside is not tested while the foil travels
+        towards it), and the travel that would have called for their test starts over here."""
         face_edges = face_edge_index(topo)
         self.level = (topo, around, face_edges, edge_face_pairs(face_edges, len(topo.edges)))
         self.ring = neighbour_table(topo)
         self.travel = np.zeros(topo.n_vertices)
-        self.stamp[:] = 0.0
+        self.survey(x)
 
     def _near(self, values: np.ndarray, reduce) -> np.ndarray:
         """``reduce`` (np.max or np.min) of per-vertex ``values`` over each vertex's two rings."""
         return reduce(reduce(values[self.ring], axis=1)[self.ring], axis=1)
 
     def survey(self, x: np.ndarray) -> None:
-        """Test every point against the foil ``x`` (at the start and after a rollback).
+        """Test every point against the foil ``x`` (at the start of each level and after a rollback).
 
         A point found clearly outside here is lost: no state to go back to encloses it, so it is no
         longer guarded (the foil would otherwise freeze around it). One a hair outside is held

@@ -85,7 +85,6 @@ class FoilSimulation:
         self._checkpoint = None
         self.containment = Containment(self.cloud.points, ENCLOSURE_ALLOWANCE)
         self._enter_level(faces)
-        self.containment.survey(self.x)
         self._validate()
         self._record(force=True)
 
@@ -249,7 +248,7 @@ class FoilSimulation:
     def _enter_level(self, faces: np.ndarray) -> None:
         topo = Topology.from_faces(faces, len(self.x))
         self.level = Level.build(topo, self.x, self.cloud, self.resolved, self.plan, self.level_index)
-        self.containment.enter_level(topo, self.level.around)
+        self.containment.enter_level(topo, self.level.around, self.x)
         problem = self.level.time_step_problem(self.resolved)
         if problem:     # the state so far is valid: keep it rather than run into a blow-up
             self.done = True

@@ -55,8 +55,7 @@ def test_guard_keeps_points_inside_and_lets_the_rest_move():
     points = dirs / np.linalg.norm(dirs, axis=1)[:, None] * 0.93   # just inside the foil
     points[:, 2] = np.abs(points[:, 2])                            # upper half only
     guard = Containment(points, allowance=1e-6)
-    guard.enter_level(topo, around)
-    guard.survey(x)
+    guard.enter_level(topo, around, x)
     assert not guard.lost.any()
     shrunk = 0.85 * x                                              # a step through every point
     moved = shrunk.copy()
@@ -76,3 +75,22 @@ def test_every_point_of_a_sharp_cloud_ends_inside(cloud):
     assert quality.enclosure(result.vertices, result.faces, cloud.points, 1e-3 * diag).all()
     assert len(quality.self_intersections(result.vertices, result.faces)) == 0
     assert result.unguarded.shape == (len(cloud.points),) and not result.unguarded.any()
+
+
+def test_every_level_starts_from_depths_measured_on_it():
+    """A point far inside is not tested while the foil travels towards it; a new level starts its
+    travel count over, so depths from an earlier level must not carry over (a noisy 2k bunny lost
+    4 points that way)."""
+    from foil_addon.core.simulation import FoilSimulation
+    from foil_addon.core.containment import signed_depths as depths_now
+    points = clouds.torus(1500).points
+    sim = FoilSimulation(points, FoilParams(target_vertices=2562, epsilon=1e-3))
+    levels_seen = 0
+    for info in sim.steps():
+        if info.topology_changed:
+            levels_seen += 1
+            c = sim.containment
+            _, nearest = cKDTree(sim.x).query(sim.cloud.points)
+            fresh = depths_now(sim.x, *c.level, sim.cloud.points, nearest).depth
+            np.testing.assert_allclose(c.depth, fresh, atol=1e-12)
+    assert levels_seen >= 1
