@@ -10,7 +10,8 @@ This module is imported only inside a worker process (``bench/worker.py``): each
 process, so its peak memory is its own and a crash or a missing package takes down only that row.
 Imports of the peer libraries happen inside the functions for the same reason. The worker's environment
 holds OpenMP/BLAS to ``ctx["threads"]`` threads (default 1, see run.py ``--threads``); PyMeshLab's
-Poisson takes its thread count as a parameter and gets the same number.
+Poisson takes its thread count as a parameter and gets the same number, and so do the foil's k-d tree
+queries (``foil_addon.core.parallel``).
 
 The parameter choices below are the benchmark's, stated in BENCHMARKS.md:
 
@@ -73,8 +74,9 @@ def _outward_sign(points: np.ndarray, normals: np.ndarray) -> float:
 # -- the foil -------------------------------------------------------------------------------------------
 
 def foil(points, ctx):
-    from foil_addon.core import FoilParams, wrap
+    from foil_addon.core import FoilParams, parallel, wrap
 
+    parallel.QUERY_WORKERS = int(ctx.get("threads") or 1)   # the same thread count as the others
     kwargs = {}
     if ctx.get("target_vertices"):
         kwargs["target_vertices"] = int(ctx["target_vertices"])

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from . import parallel
 from .mesh import Topology, face_normals_areas, row_table
 
 SUPPORT_NEIGHBOURS = 16
@@ -37,7 +38,7 @@ def support_contact(x: np.ndarray, normals: np.ndarray, free: np.ndarray, tree: 
         return push
     radius = reach + thickness
     dist, idx = tree.query(x[ids], k=min(SUPPORT_NEIGHBOURS, len(points)),
-                           distance_upper_bound=2.0 * radius, workers=-1)
+                           distance_upper_bound=2.0 * radius, workers=parallel.QUERY_WORKERS)
     found = np.isfinite(dist)
     if not found.any():
         return push
@@ -153,7 +154,8 @@ def point_face_contact(x: np.ndarray, free: np.ndarray, topo: Topology, around: 
     """
     n = len(x)
     if nearest is None:
-        dist, nearest = cKDTree(x).query(points, k=1, distance_upper_bound=reach, workers=-1)
+        dist, nearest = cKDTree(x).query(points, k=1, distance_upper_bound=reach,
+                                         workers=parallel.QUERY_WORKERS)
     else:   # each point's nearest vertex, as the enclosure guard last found it
         dist = np.linalg.norm(x[nearest] - points, axis=1)
         dist[dist > reach] = np.inf

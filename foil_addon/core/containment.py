@@ -20,6 +20,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.spatial import cKDTree
 
+from . import parallel
 from .mesh import Topology, edge_face_pairs, face_edge_index, row_table
 
 GUARD_ROUNDS = 4    # rounds of putting faces back before the whole step is undone
@@ -179,7 +180,7 @@ class Containment:
         longer guarded (the foil would otherwise freeze around it). One a hair outside is held
         where it is.
         """
-        _, self.nearest = cKDTree(x).query(self.points, k=1, workers=-1)
+        _, self.nearest = cKDTree(x).query(self.points, k=1, workers=parallel.QUERY_WORKERS)
         ids = np.arange(len(self.points))
         self.depth = self._test(x, ids).depth
         self.stamp = self._near(self.travel, np.min)[self.nearest]
@@ -193,7 +194,7 @@ class Containment:
         and a point judged there can leave unseen.
         """
         p = self.points[ids]
-        _, v = cKDTree(x).query(p, k=1)
+        _, v = cKDTree(x).query(p, k=1, workers=parallel.QUERY_WORKERS)
         found = signed_depths(x, *self.level, p, v)
         self.nearest[ids] = v
         return found
