@@ -160,10 +160,14 @@ def clean_value(spec: ParamSpec, value):
     """
     if value is None:
         return None
-    if spec.kind is float:
-        return float(f"{float(value):.7g}")
-    if spec.kind is int:
-        return int(value)
+    try:
+        if spec.kind is float:
+            return float(f"{float(value):.7g}")
+        if spec.kind is int:
+            return int(value)
+    except (TypeError, ValueError):
+        kind = "a number" if spec.kind is float else "an integer"
+        raise ValueError(f"Foil parameter {spec.name} must be {kind}, got {value!r}.") from None
     if spec.kind is bool:
         return bool(value)
     return str(value)

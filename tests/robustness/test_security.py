@@ -44,8 +44,7 @@ def test_presets_are_json_data(tmp_path):
 
 @pytest.mark.parametrize("preset, message", [
     ({"Bad": {"params": {"pressure": 1, "__import__('os')": 1}}}, "unknown Foil parameter"),
-    # rejected, but the message does not name the field (paramspec.clean_value): see the report
-    ({"Bad": {"params": {"pressure": "__import__('os').system('x')"}}}, "preset 'Bad'"),
+    ({"Bad": {"params": {"pressure": "__import__('os').system('x')"}}}, "pressure must be a number"),
     ({"Bad": {"params": {"max_iterations": -5}}}, "max_iterations"),
     ({"Bad": {"params": {"integrator": "rk4"}}}, "integrator"),
     ({"Bad": {"description": "no params"}}, "needs a 'params' object"),
