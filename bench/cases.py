@@ -81,17 +81,21 @@ class Tier:
 # the foil, CGAL (alpha 4d: 2d takes over a minute there), Open3D's Poisson and the hull.
 # Within a tier the peers run first (their cost is known), then the foil on the same clouds with its own
 # budget, so a slow foil can neither crowd the peers out nor run past the 20 minutes.
+# The foil on the 200k bunny (about 12 minutes alone) and its scaling series (about 45 minutes) cannot
+# fit: they run with --all, and the default run gives their time to the foil's 20k clouds (40-90 s
+# each), so that the 20k comparison covers every cloud.
 TIERS = (
     Tier("2k", 2_000, 0.0, ALL_METHODS, 85, 60),
     Tier("2k-noisy", 2_000, 0.005, ALL_METHODS, 35, 30, tag="2k-noisy"),
     Tier("20k", 20_000, 0.0, ("foil", "cgal_wrap_2x", "cgal_wrap_4x", "o3d_poisson", "o3d_bpa", "hull"),
-         190, 120, tag="20k"),
-    Tier("200k", 200_000, 0.0, ("foil", "hull", "cgal_wrap_4x", "o3d_poisson"), 80, 50, tag="200k"),
+         190, 260, tag="20k"),
+    Tier("200k", 200_000, 0.0, ("hull", "cgal_wrap_4x", "o3d_poisson"), 80, 0, tag="200k"),
 )
 METRICS_BUDGET_S = 400  # the figures of every mesh, two at a time (untimed), after the timed runs
 
 # Foil scaling: final vertex counts (FoilParams(target_vertices=...)) on one cloud, time and memory only.
-SCALING = {"tag": "scaling", "n": 200_000, "targets": (10_000, 40_000, 160_000), "budget_s": 90}
+SCALING = {"tag": "scaling", "n": 200_000, "targets": (10_000, 40_000, 160_000), "budget_s": 0,
+           "in_default": False}
 
 # Wall-clock limit (seconds) for one method on one cloud, and for the figures of one mesh.
 # The peers stay far below these (at most ~60 s, CGAL at 200k); they bound a stuck foil, so that one

@@ -286,8 +286,9 @@ def summary_table(results) -> str:
 TIER_NOTES = {
     "default": "The default run is budgeted to finish in under 20 minutes on this 2-core machine "
                "(`TIERS` in bench/cases.py): every cloud and every method at 2,000 points; fewer clouds "
-               "and one method per family at 20,000; the bunny with the foil, CGAL (alpha 4d), "
-               "Open3D Poisson and the convex hull at 200,000. Each tier may start runs until its "
+               "and one method per family at 20,000; the bunny with CGAL (alpha 4d), Open3D Poisson "
+               "and the convex hull at 200,000 (the foil there, about 12 minutes, and its scaling "
+               "series, about 45, run with `--all`). Each tier may start runs until its "
                "cumulative budget has passed; a run not started in time is listed as 'not run'. "
                "`python bench/run.py --all` runs the complete matrix (every cloud x 2k/20k/200k x "
                "clean/noisy x every method) without a budget.",

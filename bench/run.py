@@ -467,10 +467,16 @@ def main(argv=None) -> int:
     sc = cases_mod.scaling(mode)
     if not args.no_scaling and (selected_methods is None or "foil" in selected_methods):
         spec = cases_mod.scaling_cloud(mode)
-        path, info = cloud_file(spec, sc["n"], 0.0)
+        skip = mode == "default" and not sc.get("in_default", True)
+        path, info = (None, {}) if skip else cloud_file(spec, sc["n"], 0.0)
         for i, target in enumerate(sc["targets"]):
             base = {"case": f"scaling-{target}", "cloud": spec.name, "n": info.get("n", sc["n"]),
                     "noise": 0.0, "target_vertices": target, "tier": "scaling", "method": "foil"}
+            if skip:
+                scaling_rows.append({**base, "status": "not run", "reason": (
+                    "not in the default run: the series takes about 45 min here; "
+                    "bench/run.py --all runs it (BENCHMARKS.md's reading has a hand-run series)")})
+                continue
             if "error" in info:
                 scaling_rows.append({**base, "status": "failed", "reason": info["error"]})
                 continue
