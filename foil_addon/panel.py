@@ -72,7 +72,6 @@ def _estimate(context, settings) -> str | None:
         data = getattr(obj, "data", None)
         count = len(data.vertices) if obj.type == "MESH" else len(getattr(data, "points", ()))
         params = props.params_from_settings(settings)
-        est = budget.estimate(count, params, shape_keys=True)
     except (ValueError, AttributeError):
         return None
     if count < 4:
@@ -81,7 +80,8 @@ def _estimate(context, settings) -> str | None:
         est = budget.check_memory(count, params, shape_keys=True)
         warning = (f" - fewer frames ({est.max_frames}) to fit memory"
                    if est.max_frames < params.max_frames else "")
-    except ValueError:
+    except ValueError:       # refused: show what it would have needed
+        est = budget.estimate(count, params, shape_keys=True)
         warning = " - over the limit: decimate, or lower target vertices or max frames"
     return f"Estimate: {est.describe()}{warning}"
 

@@ -180,9 +180,7 @@ class Containment:
         longer guarded (the foil would otherwise freeze around it). One a hair outside is held
         where it is.
         """
-        _, self.nearest = cKDTree(x).query(self.points, k=1, workers=parallel.QUERY_WORKERS)
-        ids = np.arange(len(self.points))
-        self.depth = self._test(x, ids).depth
+        self.depth = self._test(x, np.arange(len(self.points))).depth   # sets self.nearest too
         self.stamp = self._near(self.travel, np.min)[self.nearest]
         self.lost = self.depth < -LOST_ALLOWANCES * self.allowance
 

@@ -82,7 +82,6 @@ def test_every_level_starts_from_depths_measured_on_it():
     travel count over, so depths from an earlier level must not carry over (a noisy 2k bunny lost
     4 points that way)."""
     from foil_addon.core.simulation import FoilSimulation
-    from foil_addon.core.containment import signed_depths as depths_now
     points = clouds.torus(1500).points
     sim = FoilSimulation(points, FoilParams(target_vertices=2562, epsilon=1e-3))
     levels_seen = 0
@@ -91,6 +90,6 @@ def test_every_level_starts_from_depths_measured_on_it():
             levels_seen += 1
             c = sim.containment
             _, nearest = cKDTree(sim.x).query(sim.cloud.points)
-            fresh = depths_now(sim.x, *c.level, sim.cloud.points, nearest).depth
+            fresh = signed_depths(sim.x, *c.level, sim.cloud.points, nearest).depth
             np.testing.assert_allclose(c.depth, fresh, atol=1e-12)
     assert levels_seen >= 1
