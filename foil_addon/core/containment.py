@@ -21,7 +21,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from . import parallel
-from .mesh import Topology, edge_face_pairs, face_edge_index, row_table
+from .mesh import Topology, edge_face_pairs, face_edge_index, face_normals_areas, row_table
 
 GUARD_ROUNDS = 4    # rounds of putting faces back before the whole step is undone
 LOST_ALLOWANCES = 10 # a survey gives up on points farther outside than this many allowances
@@ -85,16 +85,15 @@ def feature_normals(x, topo, around, face_edges, edge_faces, f, feature, corners
     """Pseudo-normals (q, 3) of the features points are closest to, and of no others: face ``f``
     (feature 0), its corner (1-3: angle-weighted over the faces around it) or its edge (4-6: the
     sum of the two faces' normals). ``corners`` = topo.faces[f]."""
-    t = x[corners]
-    out = _unit(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]))
+    out = face_normals_areas(x, corners)[0]
     rows = np.flatnonzero((feature >= 1) & (feature <= 3))
     if len(rows):
         v, inverse = np.unique(corners[rows, feature[rows] - 1], return_inverse=True)
         out[rows] = _vertex_pseudo_normals(x, topo.faces, around, v)[inverse]
     rows = np.flatnonzero(feature >= 4)
     if len(rows):
-        T = x[topo.faces[edge_faces[face_edges[f[rows], feature[rows] - 4]]]]   # (r, 2, 3, 3)
-        out[rows] = _unit(np.cross(T[:, :, 1] - T[:, :, 0], T[:, :, 2] - T[:, :, 0])).sum(axis=1)
+        pair = topo.faces[edge_faces[face_edges[f[rows], feature[rows] - 4]]]   # (r, 2, 3)
+        out[rows] = face_normals_areas(x, pair.reshape(-1, 3))[0].reshape(-1, 2, 3).sum(axis=1)
     return out
 
 
