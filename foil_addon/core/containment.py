@@ -23,7 +23,7 @@ from scipy.spatial import cKDTree
 from . import parallel
 from .mesh import Topology, edge_face_pairs, face_edge_index, face_normals_areas, row_table
 
-GUARD_ROUNDS = 4    # rounds of putting faces back before the whole step is undone
+GUARD_ROUNDS = 5    # rounds of putting faces back before the whole step is undone
 LOST_ALLOWANCES = 10 # a survey gives up on points farther outside than this many allowances
 GIVE_UP = 3         # whole steps undone in a row before the points to blame are let go
 
@@ -242,10 +242,12 @@ class Containment:
                 break
             grow = np.zeros(len(x), dtype=bool)
             grow[topo.faces[found.face[bad]].ravel()] = True
-            for _ in range(round_):
+            for _ in range(round_ - 1):
                 grow = grow[self.ring].any(axis=1)
             grow &= np.any(x != x_old, axis=1)
-            x[grow] = x_old[grow]
+            # First only half the step of those corners: the foil creeps up to the point instead
+            # of freezing where a whole step would cross it (the same step is proposed again).
+            x[grow] = x_old[grow] + (0.5 if round_ == 0 else 0.0) * (x[grow] - x_old[grow])
             back |= grow
             # Test again the offenders and every point whose nearest vertex is next to one just
             # put back (the others' candidate faces did not change).

@@ -21,6 +21,10 @@ from .params import FoilParams
 
 COARSE_VERTICES = 1000          # vertices aimed at on the coarsest level
 STRING_STEP = 0.3               # strings are sampled every this many foil edges
+CONTACT_THICKNESS = 0.01        # default contact thickness, in point spacings, and its floor in
+MIN_CONTACT_THICKNESS = 1e-4    # the unit frame: the foil floats this far off the points, so it
+                                # is a floor on the distance error (the enclosure guard, not the
+                                # thickness, is what keeps points inside)
 PRESSURE_LENGTH = 4.0           # unit pressure bends the foil to ~this many spacings (or edges)
 SEMI_IMPLICIT_DT_FACTOR = 4.0   # the semi-implicit step is this many times the CFL bound
 SEMI_IMPLICIT_DT_LIMIT = 100.0  # a user step beyond this many CFL bounds is refused: the
@@ -69,7 +73,8 @@ def resolve_params(p: FoilParams, cloud: Cloud) -> Resolved:
         damping=p.damping, time_step=p.time_step,
         snapping_tolerance=p.snapping_tolerance / s if p.snapping_tolerance else 0.5 * d,
         distance_factor_strength=p.distance_factor_strength,
-        contact_thickness=p.contact_thickness / s if p.contact_thickness else max(0.05 * d, 5e-4),
+        contact_thickness=(p.contact_thickness / s if p.contact_thickness
+                           else max(CONTACT_THICKNESS * d, MIN_CONTACT_THICKNESS)),
         support_scale=p.support_radius / s if p.support_radius else None,
         support_edge_factor=3.0, self_collision=p.self_collision,
         smoothing=p.smoothing, smoothing_interval=p.smoothing_interval,

@@ -55,10 +55,11 @@ class FoilParams:
     """Stiffness decay k_eff(r) = k / (1 + s r / d) with distance r from the nearest fixed vertex."""
     contact_thickness: float | None = None
     """Points are obstacles: the foil stays at least this far outside every point near it, so a
-    point never ends up outside the foil. None: 0.05 d (our addition, see README)."""
+    point never ends up outside the foil. None: 0.01 d, at least 1e-4 of the bounding-box diagonal
+    (our addition, see README)."""
     support_radius: float | None = None
     """Lateral reach of a contact: points within it must stay behind the vertex's tangent plane.
-    None: 1.5 times the local point spacing (distance to the 3rd neighbour), at least one foil edge."""
+    None: 3 mean foil edges of the current level."""
     self_collision: bool = True
     """Keep non-adjacent parts of the foil apart (our addition: thin and flat clouds)."""
 

@@ -93,3 +93,16 @@ def test_every_level_starts_from_depths_measured_on_it():
             fresh = signed_depths(sim.x, *c.level, sim.cloud.points, nearest).depth
             np.testing.assert_allclose(c.depth, fresh, atol=1e-12)
     assert levels_seen >= 1
+
+
+def test_guard_lets_the_foil_creep_onto_the_points_instead_of_freezing_above_them():
+    """A whole step that would cross points used to be put back whole, and the same step was
+    proposed again: the foil froze about 3% of the radius above a 6000-point sphere (and the
+    zero displacement passed the epsilon test). Half a step is tried first now."""
+    cloud = clouds.sphere(6000, seed=0)
+    result = wrap(cloud.points, FoilParams(target_vertices=2562))
+    radial = np.linalg.norm(result.vertices, axis=1) - 1.0
+    assert result.converged, result.message
+    assert radial.max() < 0.01, radial.max()
+    diag = quality.bbox_diagonal(cloud.points)
+    assert quality.enclosure(result.vertices, result.faces, cloud.points, 1e-3 * diag).all()
