@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from foil_addon.core import FoilParams, FoilSimulation, clouds, quality, wrap
+from foil_addon.core.distance import chamfer_hausdorff
 from foil_addon.core.intersect import self_intersections
 from foil_addon.core.topology import edge_topology
 
@@ -100,14 +101,33 @@ def test_sphere_cloud_encloses_every_point():
     assert quality.enclosure(r.vertices, r.faces, cloud.points, 1e-3 * diag).all()
 
 
+def test_every_length_scales_with_the_cloud():
+    """In the unit frame the first steps are the same at any scale: an absolute length anywhere
+    (a tolerance, a thickness, a step) would part them at once."""
+    points = clouds.paper_box().points
+    runs = [FoilSimulation(points * s + 7.0 * s, SMALL) for s in (1.0, 1e-3, 1e3)]
+    for _ in range(100):
+        for sim in runs:
+            sim.step()
+        for sim in runs[1:]:
+            np.testing.assert_allclose(sim.x, runs[0].x, atol=1e-9)
+            np.testing.assert_array_equal(sim.fixed, runs[0].fixed)
+
+
 def test_same_shape_in_millimetres_and_kilometres():
+    """The whole run ends in the same shape at any scale. Not the same vertices: the guard's
+    yes-or-no decisions amplify rounding, so flipping the last bit of the input at scale 1 moves
+    vertices by up to 8e-3 along the surface, as scaling does; the shapes differ by 2e-4."""
     points = clouds.paper_box().points
     base = wrap(points, SMALL)
     for scale in (1e-3, 1e3):
         scaled = wrap(points * scale + 7.0 * scale, SMALL)
-        np.testing.assert_allclose((scaled.vertices - 7.0 * scale) / scale, base.vertices,
-                                   atol=1e-4)  # rounding only: a different shape differs by > 1e-2
-        assert scaled.iterations == base.iterations
+        vertices = (scaled.vertices - 7.0 * scale) / scale
+        apart = chamfer_hausdorff(vertices, scaled.faces, base.vertices, base.faces)
+        assert apart.chamfer < 1e-3 and apart.hausdorff < 2e-2   # the box's half-width is 1
+        assert abs(scaled.iterations - base.iterations) <= 0.05 * base.iterations
+        tol = 1e-3 * quality.bbox_diagonal(points)
+        assert quality.enclosure(vertices, scaled.faces, points, tol).all()
 
 
 def test_deterministic():
