@@ -156,6 +156,7 @@ class Containment:
         self.ring = None
         self.travel = None
         self.undone = False                 # the last guard had to undo its whole step
+        self.crossed = 0                    # points the last proposed step would have let out
         self.undone_streak = 0
 
     def enter_level(self, topo: Topology, around: np.ndarray, x: np.ndarray) -> None:
@@ -220,25 +221,33 @@ class Containment:
         # could not help); it must not go any further out.
         limit = np.minimum(-self.allowance, self.depth[due])
         depth_before = self.depth[due]
-        tested = due
+        # Each due point's margin over its limit: its depth at its last test, less how far the
+        # vertices around it were put back since. A point is tested again only once that could
+        # have used its margin up (a depth moves no more than the surface around it).
+        margin = np.zeros(len(due))
+        again = np.arange(len(due))
         for round_ in range(GUARD_ROUNDS + 1):
-            if len(due) == 0:
+            if len(again) == 0:
                 break
-            found = self._test(x, due)
-            self.depth[due] = found.depth
-            self.stamp[due] = before[self.nearest[due]]
-            bad = found.depth < limit
+            ids = due[again]
+            found = self._test(x, ids)
+            self.stamp[ids] = before[self.nearest[ids]]
+            self.depth[ids] = found.depth
+            margin[again] = found.depth - limit[again]
+            bad = margin[again] < 0
+            if round_ == 0 and changed is None:
+                self.crossed = int(bad.sum())
             if not bad.any():
                 self.undone_streak = 0
                 break
             if round_ == GUARD_ROUNDS:
                 x[:] = x_old
-                self.depth[tested] = depth_before
                 back[:] = True
+                self.depth[due] = depth_before
                 self.undone = True
                 self.undone_streak += 1
                 if self.undone_streak >= GIVE_UP:    # the local test disagrees with itself
-                    self.lost[due[bad]] = True
+                    self.lost[ids[bad]] = True
                 break
             grow = np.zeros(len(x), dtype=bool)
             grow[topo.faces[found.face[bad]].ravel()] = True
@@ -247,13 +256,13 @@ class Containment:
             grow &= np.any(x != x_old, axis=1)
             # First only half the step of those corners: the foil creeps up to the point instead
             # of freezing where a whole step would cross it (the same step is proposed again).
-            x[grow] = x_old[grow] + (0.5 if round_ == 0 else 0.0) * (x[grow] - x_old[grow])
+            put_back = x_old[grow] + (0.5 if round_ == 0 else 0.0) * (x[grow] - x_old[grow])
+            moved = np.zeros(len(x))
+            moved[grow] = np.linalg.norm(x[grow] - put_back, axis=1)
+            x[grow] = put_back
             back |= grow
-            # Test again the offenders and every point whose nearest vertex is next to one just
-            # put back (the others' candidate faces did not change).
-            near_back = grow[self.ring].any(axis=1)
-            again = bad | near_back[self.nearest[due]]
-            due, limit = due[again], limit[again]
+            margin -= moved[self.ring].max(axis=1)[self.nearest[due]]
+            again = np.flatnonzero(margin < 0)
         if changed is None:    # a later guard of the step only puts vertices back: no travel
             self.travel += np.linalg.norm(x - x_old, axis=1)
         return back
