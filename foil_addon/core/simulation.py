@@ -48,20 +48,6 @@ class StepInfo:
     done: bool
 
 
-STEP_SHARE_DECAY = 0.5     # a vertex the guards put back proposes this share of its last step
-MIN_STEP_SHARE = 1.0 / 16  # and never less than this share of the integrator's step
-
-
-def next_step_share(share: np.ndarray, put_back: np.ndarray) -> np.ndarray:
-    """Each vertex's share of its next proposed step: less after the guards put it back, twice
-    as much (up to the whole step) after a step they let through. Pressure would otherwise
-    propose the same blocked step again and again, and the guards, not the dynamics, would hold
-    the foil on the points (20k bunny: 4081 points crossed per step and three enclosure tests of
-    the whole cloud per step; 1107 and 1.6 with the share)."""
-    return np.where(put_back, np.maximum(STEP_SHARE_DECAY * share, MIN_STEP_SHARE),
-                    np.minimum(2.0 * share, 1.0))
-
-
 class FoilSimulation:
     """A foil contracting around ``points``; advance it with ``step()`` or iterate ``steps()``."""
 
@@ -79,7 +65,6 @@ class FoilSimulation:
         x, faces = initial_foil(self.plan.resolution, centre, radius)
         self.x = x
         self.v = np.zeros_like(x)
-        self.step_share = np.ones(len(x))  # each vertex's share of its proposed step
         self.fixed = np.zeros(len(x), dtype=bool)
         self.snapped_point = np.full(len(x), -1, dtype=np.int64)
         self.taken = np.zeros(len(self.cloud.points), dtype=bool)
@@ -142,7 +127,7 @@ class FoilSimulation:
             v = integrate.semi_implicit(self.v, force, free, p.mass, lvl.damping, lvl.dt,
                                         lvl.stiffness_matrix)
         cap = 0.25 * mean_edge * self._settling()
-        x = self.x + self.step_share[:, None] * _clip_rows(lvl.dt * v, cap)
+        x = self.x + _clip_rows(lvl.dt * v, cap)
 
         if not np.isfinite(x).all() or np.abs(x).max() > DIVERGENCE_RADIUS:
             return self._stop_diverged()
@@ -169,8 +154,6 @@ class FoilSimulation:
         snapped = contact.snap(x, self.fixed, self.snapped_point, self.taken, obst.real_tree,
                                obst.real, obst.real_ids, p.snapping_tolerance, lvl.topo)
         reverted, unsnapped = self._guard(x_old, x, fixed_before, taken_before)
-        if not self.containment.undone:   # a whole step undone says nothing about one vertex
-            self.step_share = next_step_share(self.step_share, reverted)
         snapped -= unsnapped
         if snapped:
             lvl.stiffness_matrix = None
@@ -288,7 +271,6 @@ class FoilSimulation:
             return
         self.x, self.fixed, self.snapped_point, self.taken = x, fixed, snapped_point, taken
         self.v = np.zeros_like(self.x)
-        self.step_share = np.ones(len(self.x))
         self.containment.survey(self.x)
         keep = [k for k, it in enumerate(self._stats["iteration"]) if it <= iteration]
         self._frames = [self._frames[k] for k in keep]
@@ -310,7 +292,6 @@ class FoilSimulation:
         self._prolongations.append(prolong)
         self.x = prolong @ self.x
         self.v = np.zeros_like(self.x)
-        self.step_share = np.ones(len(self.x))
         n_new = len(self.x) - len(self.fixed)
         self.fixed = np.concatenate([self.fixed, np.zeros(n_new, dtype=bool)])
         self.snapped_point = np.concatenate([self.snapped_point, np.full(n_new, -1, dtype=np.int64)])

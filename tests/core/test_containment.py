@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from foil_addon.core import FoilParams, FoilSimulation, clouds, quality, simulation, wrap
+from foil_addon.core import clouds, quality, wrap, FoilParams
 from foil_addon.core.containment import Containment, closest_on_triangles, signed_depths
 from foil_addon.core.contact import vertex_faces
 from foil_addon.core.distance import point_triangle_sq
@@ -106,26 +106,3 @@ def test_guard_lets_the_foil_creep_onto_the_points_instead_of_freezing_above_the
     assert radial.max() < 0.01, radial.max()
     diag = quality.bbox_diagonal(cloud.points)
     assert quality.enclosure(result.vertices, result.faces, cloud.points, 1e-3 * diag).all()
-
-
-def test_step_share_halves_where_the_guards_put_back_and_recovers_elsewhere():
-    share = np.array([1.0, 1.0, 0.25, simulation.MIN_STEP_SHARE, 0.75])
-    put_back = np.array([True, False, False, True, False])
-    np.testing.assert_allclose(simulation.next_step_share(share, put_back),
-                               [0.5, 1.0, 0.5, simulation.MIN_STEP_SHARE, 1.0])
-
-
-def _mean_crossed(points):
-    sim = FoilSimulation(points, FoilParams(target_vertices=2562))
-    crossed = [sim.containment.crossed for _ in sim.steps()]
-    assert sim.converged, sim.message
-    return np.mean(crossed)
-
-
-def test_vertices_put_back_propose_less_so_fewer_steps_cross_points(monkeypatch):
-    """Without the step share, pressure proposes the same blocked step again and again and the
-    guard finds about twice as many points crossed per step (star prism: 252 against 121)."""
-    points = clouds.star_prism(3000).points
-    with_share = _mean_crossed(points)
-    monkeypatch.setattr(simulation, "STEP_SHARE_DECAY", 1.0)
-    assert with_share < 0.7 * _mean_crossed(points)
