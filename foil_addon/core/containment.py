@@ -23,7 +23,8 @@ from scipy.spatial import cKDTree
 from . import parallel
 from .mesh import Topology, edge_face_pairs, face_edge_index, face_normals_areas, row_table
 
-GUARD_ROUNDS = 5    # rounds of putting faces back before the whole step is undone
+GUARD_ROUNDS = 5    # stages of putting faces back (per point) before the whole step is undone
+MAX_GUARD_ROUNDS = 10  # rounds of tests in one guard, whatever the stages
 LOST_ALLOWANCES = 10 # a survey gives up on points farther outside than this many allowances
 GIVE_UP = 3         # whole steps undone in a row before the points to blame are let go
 
@@ -156,7 +157,6 @@ class Containment:
         self.ring = None
         self.travel = None
         self.undone = False                 # the last guard had to undo its whole step
-        self.crossed = 0                    # points the last proposed step would have let out
         self.undone_streak = 0
 
     def enter_level(self, topo: Topology, around: np.ndarray, x: np.ndarray) -> None:
@@ -225,9 +225,16 @@ class Containment:
         # vertices around it were put back since. A point is tested again only once that could
         # have used its margin up (a depth moves no more than the surface around it).
         margin = np.zeros(len(due))
+        # Each point's repair escalates on its own: the first time it is found outside, the
+        # corners of its face take half their step; then they keep their old positions; then
+        # so do 1, 2, 3 rings around them. A point found outside only in a late round (after
+        # vertices near it were put back) starts at the first stage like any other.
+        strikes = np.zeros(len(due), dtype=np.int64)
         again = np.arange(len(due))
-        for round_ in range(GUARD_ROUNDS + 1):
+        bad = np.zeros(0, dtype=bool)
+        for _ in range(MAX_GUARD_ROUNDS):
             if len(again) == 0:
+                bad = np.zeros(0, dtype=bool)
                 break
             ids = due[again]
             found = self._test(x, ids)
@@ -235,34 +242,41 @@ class Containment:
             self.depth[ids] = found.depth
             margin[again] = found.depth - limit[again]
             bad = margin[again] < 0
-            if round_ == 0 and changed is None:
-                self.crossed = int(bad.sum())
             if not bad.any():
-                self.undone_streak = 0
                 break
-            if round_ == GUARD_ROUNDS:
-                x[:] = x_old
-                back[:] = True
-                self.depth[due] = depth_before
-                self.undone = True
-                self.undone_streak += 1
-                if self.undone_streak >= GIVE_UP:    # the local test disagrees with itself
-                    self.lost[ids[bad]] = True
+            strikes[again[bad]] += 1
+            stage = strikes[again[bad]]
+            if stage.max() > GUARD_ROUNDS:
                 break
-            grow = np.zeros(len(x), dtype=bool)
-            grow[topo.faces[found.face[bad]].ravel()] = True
-            for _ in range(round_ - 1):
-                grow = grow[self.ring].any(axis=1)
-            grow &= np.any(x != x_old, axis=1)
-            # First only half the step of those corners: the foil creeps up to the point instead
-            # of freezing where a whole step would cross it (the same step is proposed again).
-            put_back = x_old[grow] + (0.5 if round_ == 0 else 0.0) * (x[grow] - x_old[grow])
-            moved = np.zeros(len(x))
-            moved[grow] = np.linalg.norm(x[grow] - put_back, axis=1)
-            x[grow] = put_back
-            back |= grow
+            half = np.zeros(len(x), dtype=bool)
+            whole = np.zeros(len(x), dtype=bool)
+            for k in np.unique(stage):
+                grow = np.zeros(len(x), dtype=bool)
+                grow[topo.faces[found.face[bad][stage == k]].ravel()] = True
+                for _ in range(k - 2):
+                    grow = grow[self.ring].any(axis=1)
+                (half if k == 1 else whole)[grow] = True
+            half &= ~whole
+            # Half a step first: the foil creeps up to the point instead of freezing where a
+            # whole step would cross it (the same step would be proposed again and again).
+            put_back = x.copy()
+            put_back[half] = x_old[half] + 0.5 * (x[half] - x_old[half])
+            put_back[whole] = x_old[whole]
+            moved = np.linalg.norm(x - put_back, axis=1)
+            x[:] = put_back
+            back |= moved > 0
             margin -= moved[self.ring].max(axis=1)[self.nearest[due]]
             again = np.flatnonzero(margin < 0)
+        if bad.any():      # still outside after every stage, or out of rounds
+            x[:] = x_old
+            back[:] = True
+            self.depth[due] = depth_before
+            self.undone = True
+            self.undone_streak += 1
+            if self.undone_streak >= GIVE_UP:    # the local test disagrees with itself
+                self.lost[ids[bad]] = True
+        else:
+            self.undone_streak = 0
         if changed is None:    # a later guard of the step only puts vertices back: no travel
             self.travel += np.linalg.norm(x - x_old, axis=1)
         return back

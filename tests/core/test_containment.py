@@ -66,6 +66,23 @@ def test_guard_keeps_points_inside_and_lets_the_rest_move():
     np.testing.assert_allclose(moved[lower], shrunk[lower])
 
 
+@pytest.mark.parametrize("seed", range(12))
+def test_no_point_ends_outside_after_a_rough_step(seed):
+    """Random inward and sideways moves of a few edges, points just under the foil: the guard
+    puts back corners over several rounds, and a point it did not test again in a later round
+    (its margin was large enough) must still be inside at the end."""
+    x, topo, around = _sphere(600)
+    rng = np.random.default_rng(seed)
+    dirs = rng.normal(size=(3000, 3))
+    points = dirs / np.linalg.norm(dirs, axis=1)[:, None] * rng.uniform(0.97, 0.995, (3000, 1))
+    guard = Containment(points, allowance=1e-9)
+    guard.enter_level(topo, around, x)
+    moved = x * rng.uniform(0.9, 1.0, (len(x), 1)) + rng.normal(scale=0.02, size=x.shape)
+    guard.guard(x, moved, np.zeros(len(points), dtype=bool))
+    assert not guard.undone and not guard.lost.any()
+    assert winding_numbers_exact(moved, topo.faces, points).min() > 0.5
+
+
 @pytest.mark.parametrize("cloud", [clouds.l_prism(800), clouds.star_prism(800)],
                          ids=["l_prism", "star_prism"])
 def test_every_point_of_a_sharp_cloud_ends_inside(cloud):
