@@ -201,11 +201,12 @@ class Containment:
               changed: np.ndarray | None = None) -> np.ndarray:
         """Undo the parts of the step ``x_old -> x`` (in place) that would leave a point outside.
 
-        The corners of the face a point would leave through keep their old positions, then more
-        rings around them; if a point is still outside after GUARD_ROUNDS, the whole step is
-        undone (``undone``). ``skip`` marks points exempt (those a vertex is snapped to).
-        ``changed`` (a vertex mask) asks again after a first guard of the same step: only the
-        points next to those vertices are tested. Returns the (n,) bool mask of vertices put back.
+        The corners of the face a point would leave through take half their step, then keep their
+        old positions, then more rings around them (GUARD_ROUNDS stages, counted per point); if a
+        point is still outside after that, the whole step is undone (``undone``). ``skip`` marks
+        points exempt (those a vertex is snapped to). ``changed`` (a vertex mask) asks again after
+        a first guard of the same step: only the points next to those vertices are tested.
+        Returns the (n,) bool mask of vertices put back.
         """
         topo = self.level[0]
         back = np.zeros(len(x), dtype=bool)
@@ -231,7 +232,6 @@ class Containment:
         # vertices near it were put back) starts at the first stage like any other.
         strikes = np.zeros(len(due), dtype=np.int64)
         again = np.arange(len(due))
-        bad = np.zeros(0, dtype=bool)
         for _ in range(MAX_GUARD_ROUNDS):
             if len(again) == 0:
                 bad = np.zeros(0, dtype=bool)

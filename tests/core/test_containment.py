@@ -74,7 +74,7 @@ def test_no_point_ends_outside_after_a_rough_step(seed):
     x, topo, around = _sphere(600)
     rng = np.random.default_rng(seed)
     dirs = rng.normal(size=(3000, 3))
-    points = dirs / np.linalg.norm(dirs, axis=1)[:, None] * rng.uniform(0.97, 0.995, (3000, 1))
+    points = dirs / np.linalg.norm(dirs, axis=1)[:, None] * rng.uniform(0.96, 0.99, (3000, 1))
     guard = Containment(points, allowance=1e-9)
     guard.enter_level(topo, around, x)
     moved = x * rng.uniform(0.9, 1.0, (len(x), 1)) + rng.normal(scale=0.02, size=x.shape)

@@ -117,7 +117,7 @@ def test_every_length_scales_with_the_cloud():
 def test_same_shape_in_millimetres_and_kilometres():
     """The whole run ends in the same shape at any scale. Not the same vertices: the guard's
     yes-or-no decisions amplify rounding, so flipping the last bit of the input at scale 1 moves
-    vertices by up to 8e-3 along the surface, as scaling does; the shapes differ by 2e-4."""
+    vertices by up to 8e-3 along the surface, as scaling does; the shapes differ by 2-5e-4."""
     points = clouds.paper_box().points
     base = wrap(points, SMALL)
     for scale in (1e-3, 1e3):
