@@ -256,14 +256,14 @@ class Containment:
                 for _ in range(k - 2):
                     grow = grow[self.ring].any(axis=1)
                 (half if k == 1 else whole)[grow] = True
-            half &= ~whole
             # Half a step first: the foil creeps up to the point instead of freezing where a
             # whole step would cross it (the same step would be proposed again and again).
-            put_back = x.copy()
-            put_back[half] = x_old[half] + 0.5 * (x[half] - x_old[half])
-            put_back[whole] = x_old[whole]
-            moved = np.linalg.norm(x - put_back, axis=1)
-            x[:] = put_back
+            rows = np.flatnonzero(half | whole)
+            share = np.where(whole[rows], 0.0, 0.5)[:, None]
+            put_back = x_old[rows] + share * (x[rows] - x_old[rows])
+            moved = np.zeros(len(x))
+            moved[rows] = np.linalg.norm(x[rows] - put_back, axis=1)
+            x[rows] = put_back
             back |= moved > 0
             margin -= moved[self.ring].max(axis=1)[self.nearest[due]]
             again = np.flatnonzero(margin < 0)
