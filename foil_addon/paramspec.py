@@ -29,6 +29,7 @@ UI: dict[str, dict] = {
     "stiffness": dict(unit="dimensionless", min=1e-6, soft_max=10.0),
     "mass": dict(unit="dimensionless", min=1e-6, soft_max=10.0),
     "rest_length_ratio": dict(unit="fraction of the mean edge length", min=1e-3, max=1.5),
+    "tension_only": dict(unit=""),
     "damping": dict(unit="dimensionless", min=1e-6, soft_max=20.0, manual=2.0),
     "time_step": dict(unit="dimensionless time", min=1e-6, soft_max=1.0, manual=0.05),
     "integrator": dict(unit=""),

@@ -26,6 +26,8 @@ from .mesh import Topology, edge_face_pairs, face_edge_index, face_normals_areas
 GUARD_ROUNDS = 5    # stages of putting faces back (per point) before the whole step is undone
 MAX_GUARD_ROUNDS = 10  # rounds of tests in one guard, whatever the stages
 LOST_ALLOWANCES = 10 # a survey gives up on points farther outside than this many allowances
+WALK_STEPS = 3      # moves of a point's candidate faces towards a closer rim feature
+DEEP_EDGES = 2.0    # a point deeper than this many foil edges may be reached by any part of the foil
 GIVE_UP = 3         # whole steps undone in a row before the points to blame are let go
 
 
@@ -98,17 +100,20 @@ def feature_normals(x, topo, around, face_edges, edge_faces, f, feature, corners
     return out
 
 
+def _edge_has(corners, feature, v):
+    """Whether the edge feature (4/5/6: ab/bc/ca) of each face has vertex ``v``."""
+    k = np.clip(feature - 4, 0, 2)
+    rows = np.arange(len(corners))
+    return (corners[rows, k] == v) | (corners[rows, (k + 1) % 3] == v)
+
+
 class Depths(NamedTuple):
     depth: np.ndarray      # (q,) signed distance to the foil, positive inside
     face: np.ndarray       # (q,) the closest face
 
 
-def signed_depths(x, topo, around, face_edges, edge_faces, points, nearest) -> Depths:
-    """Signed distances of ``points`` to the foil, and the face each is closest to.
-
-    ``nearest`` is each point's nearest foil vertex: the faces around it are the candidates.
-    ``face_edges`` and ``edge_faces`` are ``mesh.face_edge_index`` and ``mesh.edge_face_pairs``.
-    """
+def _closest_around(x, topo, around, points, nearest):
+    """Closest point, feature code and face among the faces around each point's ``nearest``."""
     cand = around[nearest]                                           # (q, d), -1 padded
     valid = cand >= 0
     rows, cols = np.nonzero(valid)
@@ -123,9 +128,33 @@ def signed_depths(x, topo, around, face_edges, edge_faces, points, nearest) -> D
     order = np.empty(cand.size, dtype=np.int64)
     order[k] = np.arange(len(k))
     chosen = order[np.arange(len(cand)) * cand.shape[1] + pick]
-    f, feat = faces[chosen], feature[chosen]
-    normal = feature_normals(x, topo, around, face_edges, edge_faces, f, feat, tri[chosen])
-    gap = points - closest[chosen]
+    return closest[chosen], feature[chosen], faces[chosen]
+
+
+def signed_depths(x, topo, around, face_edges, edge_faces, points, nearest) -> Depths:
+    """Signed distances of ``points`` to the foil, and the face each is closest to.
+
+    ``nearest`` is each point's nearest foil vertex: the faces around it are the candidates. Where
+    the closest feature found is on the far rim of those faces (a corner or edge away from the
+    vertex), a face beyond it may be closer, and the sign could be wrong: the search moves on to
+    the faces around that feature's corner nearest to the point (WALK_STEPS times at most).
+    ``face_edges`` and ``edge_faces`` are ``mesh.face_edge_index`` and ``mesh.edge_face_pairs``.
+    """
+    closest, feat, f = _closest_around(x, topo, around, points, nearest)
+    at = np.array(nearest, dtype=np.int64, copy=True)
+    for _ in range(WALK_STEPS):
+        corners = topo.faces[f]
+        touches = np.where(feat == 0, True,
+                           np.where(feat <= 3, corners[np.arange(len(f)), np.clip(feat - 1, 0, 2)] == at,
+                                    _edge_has(corners, feat, at)))
+        rim = np.flatnonzero(~touches)
+        if len(rim) == 0:
+            break
+        gaps = np.linalg.norm(x[corners[rim]] - points[rim, None, :], axis=2)
+        at[rim] = corners[rim, np.argmin(gaps, axis=1)]
+        closest[rim], feat[rim], f[rim] = _closest_around(x, topo, around, points[rim], at[rim])
+    normal = feature_normals(x, topo, around, face_edges, edge_faces, f, feat, topo.faces[f])
+    gap = points - closest
     d = np.linalg.norm(gap, axis=1)
     sign = np.where(_dot(gap, normal) > 0, -1.0, 1.0)
     return Depths(sign * d, f)
@@ -142,7 +171,10 @@ class Containment:
 
     Each point remembers its nearest foil vertex (from a k-d tree at its last test) and
     its depth at its last test. It is tested again once the foil within two rings of that vertex
-    may have travelled as far as the depth: ``travel`` sums every vertex's displacements.
+    may have travelled as far as the depth: ``travel`` sums every vertex's displacements. A point
+    deeper than DEEP_EDGES foil edges is also tested once any vertex may have travelled that far
+    (``sweep`` sums the largest displacement of each step): so deep, a part of the foil other than
+    that vertex's rings may be the one that reaches it.
     """
 
     def __init__(self, points: np.ndarray, allowance: float):
@@ -156,6 +188,9 @@ class Containment:
         self.level = None
         self.ring = None
         self.travel = None
+        self.sweep = 0.0                    # sum over steps of the largest vertex displacement
+        self.sweep_stamp = np.zeros(n)      # sweep at each point's last test
+        self.deep = np.inf                  # depth beyond which the sweep also calls a test
         self.undone = False                 # the last guard had to undo its whole step
         self.undone_streak = 0
 
@@ -167,6 +202,8 @@ class Containment:
         self.level = (topo, around, face_edges, edge_face_pairs(face_edges, len(topo.edges)))
         self.ring = neighbour_table(topo)
         self.travel = np.zeros(topo.n_vertices)
+        self.deep = DEEP_EDGES * float(np.linalg.norm(x[topo.edges[:, 1]] - x[topo.edges[:, 0]],
+                                                      axis=1).mean())
         self.survey(x)
 
     def _near(self, values: np.ndarray, reduce) -> np.ndarray:
@@ -182,6 +219,7 @@ class Containment:
         """
         self.depth = self._test(x, np.arange(len(self.points))).depth   # sets self.nearest too
         self.stamp = self._near(self.travel, np.min)[self.nearest]
+        self.sweep_stamp[:] = self.sweep
         self.lost = self.depth < -LOST_ALLOWANCES * self.allowance
 
     def _test(self, x, ids):
@@ -212,8 +250,11 @@ class Containment:
         back = np.zeros(len(x), dtype=bool)
         self.undone = False
         if changed is None:
-            proposed = self._near(self.travel + np.linalg.norm(x - x_old, axis=1), np.max)
+            step = np.linalg.norm(x - x_old, axis=1)
+            proposed = self._near(self.travel + step, np.max)
             near = self.depth - (proposed[self.nearest] - self.stamp) <= self.allowance
+            swept = self.sweep + float(step.max(initial=0.0)) - self.sweep_stamp
+            near |= (self.depth > self.deep) & (self.depth - swept <= self.allowance)
         else:
             near = changed[self.ring].any(axis=1)[self.nearest]
         due = np.flatnonzero(near & ~self.lost & ~skip)
@@ -239,6 +280,7 @@ class Containment:
             ids = due[again]
             found = self._test(x, ids)
             self.stamp[ids] = before[self.nearest[ids]]
+            self.sweep_stamp[ids] = self.sweep
             self.depth[ids] = found.depth
             margin[again] = found.depth - limit[again]
             bad = margin[again] < 0
@@ -278,5 +320,7 @@ class Containment:
         else:
             self.undone_streak = 0
         if changed is None:    # a later guard of the step only puts vertices back: no travel
-            self.travel += np.linalg.norm(x - x_old, axis=1)
+            moved = np.linalg.norm(x - x_old, axis=1)
+            self.travel += moved
+            self.sweep += float(moved.max(initial=0.0))
         return back

@@ -11,19 +11,31 @@ from scipy.spatial import cKDTree
 from .mesh import Topology
 
 
-def spring_forces(x: np.ndarray, topo: Topology, rest: np.ndarray, k_edge: np.ndarray) -> np.ndarray:
-    """Hooke springs: k_ij (|d| - L_ij) / L_ij along d = v_j - v_i, summed per vertex."""
+def _stretch(length: np.ndarray, rest: np.ndarray, tension_only: bool) -> np.ndarray:
+    """|d| - L, or only its positive part for springs that go slack instead of pushing."""
+    stretch = length - rest
+    return np.maximum(stretch, 0.0) if tension_only else stretch
+
+
+def spring_forces(x: np.ndarray, topo: Topology, rest: np.ndarray, k_edge: np.ndarray,
+                  tension_only: bool = False) -> np.ndarray:
+    """Hooke springs: k_ij (|d| - L_ij) / L_ij along d = v_j - v_i, summed per vertex.
+
+    ``tension_only``: a spring shorter than its rest length exerts nothing (a foil cannot carry
+    compression; pushing springs make the membrane buckle into folds where it is squeezed).
+    """
     d = x[topo.edges[:, 1]] - x[topo.edges[:, 0]]
     length = np.linalg.norm(d, axis=1)
-    magnitude = k_edge * (length - rest) / rest
+    magnitude = k_edge * _stretch(length, rest, tension_only) / rest
     f_edge = (magnitude / np.maximum(length, 1e-300))[:, None] * d
     return topo.edge_incidence @ f_edge
 
 
-def spring_energy(x: np.ndarray, topo: Topology, rest: np.ndarray, k_edge: np.ndarray) -> float:
+def spring_energy(x: np.ndarray, topo: Topology, rest: np.ndarray, k_edge: np.ndarray,
+                  tension_only: bool = False) -> float:
     """Elastic energy whose negative gradient is ``spring_forces``: sum k (|d| - L)^2 / (2 L)."""
     length = np.linalg.norm(x[topo.edges[:, 1]] - x[topo.edges[:, 0]], axis=1)
-    return float(np.sum(k_edge * (length - rest) ** 2 / (2.0 * rest)))
+    return float(np.sum(k_edge * _stretch(length, rest, tension_only) ** 2 / (2.0 * rest)))
 
 
 def pressure_forces(x: np.ndarray, topo: Topology, pressure: float) -> np.ndarray:

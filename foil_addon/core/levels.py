@@ -46,6 +46,7 @@ class Resolved:
     stiffness: float
     mass: float
     rest_length_ratio: float
+    tension_only: bool
     integrator: str
     damping: float | None
     time_step: float | None
@@ -69,7 +70,7 @@ def resolve_params(p: FoilParams, cloud: Cloud) -> Resolved:
     d, s = cloud.spacing, cloud.scale
     return Resolved(
         pressure=p.pressure, stiffness=p.stiffness, mass=p.mass,
-        rest_length_ratio=p.rest_length_ratio, integrator=p.integrator,
+        rest_length_ratio=p.rest_length_ratio, tension_only=p.tension_only, integrator=p.integrator,
         damping=p.damping, time_step=p.time_step,
         snapping_tolerance=p.snapping_tolerance / s if p.snapping_tolerance else 0.5 * d,
         distance_factor_strength=p.distance_factor_strength,

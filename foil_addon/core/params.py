@@ -39,6 +39,9 @@ class FoilParams:
     rest_length_ratio: float = 0.8
     """Spring rest length L_ij as a fraction of the foil's current mean edge length. Below 1 the
     springs are in tension, which keeps triangles even and the membrane taut between supports."""
+    tension_only: bool = True
+    """Springs pull but do not push back when shorter than their rest length: a thin foil wrinkles
+    rather than carrying compression (our addition). False: the paper's two-way Hooke springs."""
     damping: float | None = None
     """Damping c of -c v. None: critical damping 2 sqrt(k m) of the stiffest spring, capped so c dt <= 1."""
     time_step: float | None = None
@@ -64,7 +67,7 @@ class FoilParams:
     """Keep non-adjacent parts of the foil apart (our addition: thin and flat clouds)."""
 
     # -- Smoothing and refinement (Section 3.4-3.5) -----------------------------------------------
-    smoothing: float = 0.2
+    smoothing: float = 0.5
     """Laplacian smoothing factor lambda in (0, 1); tangential, fixed vertices excluded. 0: off."""
     smoothing_interval: int = 1
     """Apply smoothing every this many iterations."""

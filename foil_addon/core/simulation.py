@@ -117,7 +117,7 @@ class FoilSimulation:
         mean_edge = float(edge_lengths(self.x, lvl.topo.edges).mean())
         rest = np.full(len(lvl.topo.edges), p.rest_length_ratio * mean_edge)
         k_edge = self._edge_stiffness(rest)
-        force = (forces.spring_forces(self.x, lvl.topo, rest, k_edge)
+        force = (forces.spring_forces(self.x, lvl.topo, rest, k_edge, p.tension_only)
                  + forces.pressure_forces(self.x, lvl.topo, lvl.pressure))
         if p.integrator == "euler":
             v = integrate.explicit_euler(self.v, force, free, p.mass, lvl.damping, lvl.dt)
@@ -339,7 +339,8 @@ class FoilSimulation:
         np.minimum.at(nearest, lvl.topo.edges[:, 1], lengths)
         min_angle = float(triangle_min_angles(self.x, lvl.topo.faces).min())
         rest = np.full(len(lengths), self.resolved.rest_length_ratio * lengths.mean())
-        energy = (forces.spring_energy(self.x, lvl.topo, rest, self._edge_stiffness(rest))
+        energy = (forces.spring_energy(self.x, lvl.topo, rest, self._edge_stiffness(rest),
+                                       self.resolved.tension_only)
                   + lvl.pressure * enclosed_volume(self.x, lvl.topo.faces))
         self._frames.append((self.level_index, self.positions.astype(np.float32)))
         scale = self.cloud.scale

@@ -71,6 +71,40 @@ def test_spring_forces_are_minus_the_energy_gradient():
         assert f[vertex, axis] == pytest.approx(-grad, rel=1e-5, abs=1e-8)
 
 
+def test_tension_only_springs_pull_but_never_push():
+    # Edge 0-1 stretched (|d| = 2 > L = 1.5), edge 0-2 compressed (|d| = 1 < L), edge 1-2 stretched.
+    x = np.array([[0.0, 0, 0], [2.0, 0, 0], [0, 1.0, 0]])
+    topo = Topology.from_faces(np.array([[0, 1, 2]]), 3)
+    rest = np.full(len(topo.edges), 1.5)
+    k = np.full(len(topo.edges), 3.0)
+    two_way = forces.spring_forces(x, topo, rest, k)
+    slack = forces.spring_forces(x, topo, rest, k, tension_only=True)
+    assert two_way[2, 1] > 0                        # Hooke: the short edge pushes vertex 2 away
+    # Only the stretched edges act: vertex 2 is pulled towards vertex 1, not pushed up by 0-2.
+    pull_12 = 3.0 * (np.sqrt(5.0) - 1.5) / 1.5 * (x[1] - x[2]) / np.sqrt(5.0)
+    np.testing.assert_allclose(slack[2], pull_12)
+    np.testing.assert_allclose(slack.sum(axis=0), 0.0, atol=1e-12)
+    assert forces.spring_energy(x * 0.5, topo, rest, k, tension_only=True) == 0.0   # all slack
+
+
+@pytest.mark.parametrize("tension_only", [False, True])
+def test_spring_forces_are_minus_the_energy_gradient_with_slack_springs(tension_only):
+    x, topo = sphere_topo(80)
+    x = x + 0.05 * np.random.default_rng(3).normal(size=x.shape)
+    length = np.linalg.norm(x[topo.edges[:, 1]] - x[topo.edges[:, 0]], axis=1)
+    rest = np.full(len(topo.edges), float(np.median(length)))     # half the springs slack
+    k = np.full(len(topo.edges), 2.0)
+    f = forces.spring_forces(x, topo, rest, k, tension_only)
+    h = 1e-6
+    for vertex, axis in [(3, 0), (17, 2), (40, 1)]:
+        xp, xm = x.copy(), x.copy()
+        xp[vertex, axis] += h
+        xm[vertex, axis] -= h
+        grad = (forces.spring_energy(xp, topo, rest, k, tension_only)
+                - forces.spring_energy(xm, topo, rest, k, tension_only)) / (2 * h)
+        assert f[vertex, axis] == pytest.approx(-grad, rel=1e-5, abs=1e-8)
+
+
 def test_gershgorin_bound_is_above_the_true_highest_frequency():
     x, topo = sphere_topo(120)
     rest = np.full(len(topo.edges), 0.2)
@@ -132,3 +166,4 @@ def test_midpoint_subdivision_operator_reproduces_the_refined_mesh():
     edges = unique_edges(topo.faces)
     np.testing.assert_allclose(fine[len(x):], 0.5 * (x[edges[:, 0]] + x[edges[:, 1]]))
     assert enclosed_volume(fine, faces) == pytest.approx(enclosed_volume(x, topo.faces))
+

@@ -28,10 +28,11 @@ def test_a_time_step_that_overflows_stops_with_the_last_valid_state(integrator):
 
 
 def test_divergence_mid_run_rolls_back_to_the_last_checkpoint():
-    sim = FoilSimulation(CLOUD, FoilParams(**SMALL, epsilon=1e-12))  # still running after 25
-    for _ in range(25):
+    sim = FoilSimulation(CLOUD, FoilParams(**SMALL, epsilon=1e-12))  # still running after 15
+    for _ in range(15):
         sim.step()
     checkpoint_iteration, _level, checkpoint_x = sim._checkpoint[:3]
+    assert not sim.done and not np.array_equal(sim.x, checkpoint_x), "moved on since the checkpoint"
     sim.v[:] = np.inf                      # what an overflowing force would leave behind
     info = sim.step()
     assert sim.done and np.isnan(info.max_displacement)
