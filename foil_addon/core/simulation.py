@@ -177,28 +177,27 @@ class FoilSimulation:
 
         topology_changed = False
         if self.iteration % VALIDATE_EVERY == 0 and not self._validate():
-            # Back to the last valid state, and go on more gently: half the pressure, half the
-            # step. After a few such retreats the level ends where it is (still valid).
-            self._rollback()
-            lvl.pressure *= 0.5
-            lvl.dt *= 0.5
-            self._retreats += 1
-            if self._retreats > MAX_RETREATS:
-                self.message = ("the foil kept trying to pass through itself; the last valid state "
-                                "is kept. Lower pressure or raise stiffness, or increase resolution.")
-                self._stalled = True
+            self._retreat()
         level_epsilon = p.epsilon * 2.0 ** (self.plan.subdivisions - self.level_index)
         coarse = self.level_index < self.plan.subdivisions
         settled = (min(displacement, drift) < level_epsilon and snapped == 0
                    and not self.containment.undone)
-        if self._stalled or settled or (coarse and self.iteration - self._level_start
-                                        >= COARSE_LEVEL_BUDGET):
-            if not self._stalled and not self._validate():
+        ends = self._stalled or settled or (coarse and self.iteration - self._level_start
+                                            >= COARSE_LEVEL_BUDGET)
+        if ends and not self._stalled and not self._validate():
+            if settled and not coarse and self._retreats < MAX_RETREATS:
+                # It settled through itself: on from the last valid state, more gently, as
+                # after any failed validation (ending here would leave the run unconverged).
+                self._retreat()
+                self._window = []      # the drift test must not count the states undone
+                ends = False
+            else:
                 self._rollback()
                 self._stalled = True
                 self.message = self.message or (
                     "the foil could not settle without passing through itself; the last valid "
                     "state is kept. Lower pressure or raise stiffness, or increase resolution.")
+        if ends:
             topology_changed = self._level_converged()
         elif self.iteration >= self.params.max_iterations:
             if not self._validate():
@@ -236,6 +235,18 @@ class FoilSimulation:
             self.snapped_point[undone] = -1
             self.fixed[undone] = False
         return reverted, int(undone.sum())
+
+    def _retreat(self) -> None:
+        """Back to the last valid state, and on more gently: half the pressure, half the step.
+        After MAX_RETREATS of them the level ends where it is (still valid)."""
+        self._rollback()
+        self.level.pressure *= 0.5
+        self.level.dt *= 0.5
+        self._retreats += 1
+        if self._retreats > MAX_RETREATS:
+            self.message = ("the foil kept trying to pass through itself; the last valid state "
+                            "is kept. Lower pressure or raise stiffness, or increase resolution.")
+            self._stalled = True
 
     def _settling(self) -> float:
         """1, or a factor that decays once the finest level has run SETTLE_AFTER iterations."""

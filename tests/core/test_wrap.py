@@ -194,3 +194,26 @@ def test_a_blow_up_is_stopped_with_advice_and_the_last_valid_state():
     assert edge_topology(r.faces).valid_closed_manifold
     if not r.converged:
         assert "time_step" in r.message or "max_iterations" in r.message
+
+
+def test_a_foil_that_settles_through_itself_retreats_and_settles_again():
+    """Settling at the finest level with a failed validation goes back to the last valid state,
+    more gently, instead of ending the run unconverged."""
+    from foil_addon.core.simulation import VALIDATE_EVERY
+    sim = FoilSimulation(clouds.sphere(600, seed=3).points, FoilParams())
+    real_validate, failed = sim._validate, []
+
+    def validate_failing_once_at_the_settle():
+        at_settle = (sim.level_index == sim.plan.subdivisions
+                     and sim.iteration % VALIDATE_EVERY != 0)
+        if at_settle and not failed:
+            failed.append(sim.iteration)
+            return False
+        return real_validate()
+
+    sim._validate = validate_failing_once_at_the_settle
+    for _ in sim.steps():
+        pass
+    assert failed, "the run reached a settle check at the finest level"
+    assert sim.converged and sim.iteration > failed[0], sim.message
+    assert sim._retreats == 1
