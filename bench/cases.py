@@ -74,11 +74,11 @@ class Tier:
 # The default run. Measured here (one thread each, process start included): the 2k tier's peers took
 # 73 s in all, the 2k-noisy tier's 29 s, the 20k tier's 150-195 s, the 200k tier's 67 s (CGAL 4d about
 # 40 s, Poisson 25 s); the figures then cost about 1 s per 2k mesh, 7 s per 20k mesh and 20-90 s per
-# 200k mesh, two at a time. Budgets: 870 s of timed runs + 400 s of figures (largest clouds first) +
+# 200k mesh, two at a time. Budgets: 900 s of timed runs + 400 s of figures (largest clouds first) +
 # a few seconds of reports; a default run took 17 min here with 290 s of figures and 714 s of timed
 # runs, when the foil had 60 s at 2k and 260 s at 20k. With tension-only springs the foil needs
-# more iterations (2k: 2-30 s each, about 140 s in all; 20k: 17-100 s, about 320 s), so it has
-# 130 s and 320 s now.
+# more iterations (2k: 3-27 s each, 160 s in all; 20k: 15-109 s, 321 s in a run of 1072 s), so it
+# has 130 s and 350 s now, and a 20k run may take 130 s (the bunny took 109 s).
 # So 20k runs six clouds with one method per family (PyMeshLab's Poisson is the same screened Poisson
 # as Open3D's; alpha shapes and the second ball pivoting are left to 2k), and 200k runs the bunny with
 # the foil, CGAL (alpha 4d: 2d takes over a minute there), Open3D's Poisson and the hull.
@@ -91,7 +91,7 @@ TIERS = (
     Tier("2k", 2_000, 0.0, ALL_METHODS, 85, 130),
     Tier("2k-noisy", 2_000, 0.005, ALL_METHODS, 35, 30, tag="2k-noisy"),
     Tier("20k", 20_000, 0.0, ("foil", "cgal_wrap_2x", "cgal_wrap_4x", "o3d_poisson", "o3d_bpa", "hull"),
-         190, 320, tag="20k"),
+         190, 350, tag="20k"),
     Tier("200k", 200_000, 0.0, ("hull", "cgal_wrap_4x", "o3d_poisson"), 80, 0, tag="200k"),
 )
 METRICS_BUDGET_S = 400  # the figures of every mesh, two at a time (untimed), after the timed runs
@@ -103,7 +103,7 @@ SCALING = {"tag": "scaling", "n": 200_000, "targets": (10_000, 40_000, 160_000),
 # Wall-clock limit (seconds) for one method on one cloud, and for the figures of one mesh.
 # The peers stay far below these (at most ~60 s, CGAL at 200k); they bound a stuck foil, so that one
 # slow cloud cannot use up its tier's whole budget.
-TIMEOUT_BY_SIZE = {None: 30, 2_000: 30, 20_000: 110, 200_000: 240}
+TIMEOUT_BY_SIZE = {None: 30, 2_000: 30, 20_000: 130, 200_000: 240}
 SCALING_TIMEOUT = 240
 
 # --quick: what CI runs (under 3 minutes): the foil, CGAL alpha wrapping and the hull at 2,000 points.
