@@ -27,7 +27,7 @@ GUARD_ROUNDS = 5    # stages of putting faces back (per point) before the whole 
 MAX_GUARD_ROUNDS = 10  # rounds of tests in one guard, whatever the stages
 LOST_ALLOWANCES = 10 # a survey gives up on points farther outside than this many allowances
 WALK_STEPS = 3      # moves of a point's candidate faces towards a closer rim feature
-DEEP_EDGES = 2.0    # a point deeper than this many foil edges may be reached by any part of the foil
+DEEP_EDGES = 2.0    # deeper than this many foil edges, any part of the foil may reach a point
 GIVE_UP = 3         # whole steps undone in a row before the points to blame are let go
 
 
@@ -144,9 +144,9 @@ def signed_depths(x, topo, around, face_edges, edge_faces, points, nearest) -> D
     at = np.array(nearest, dtype=np.int64, copy=True)
     for _ in range(WALK_STEPS):
         corners = topo.faces[f]
+        at_corner = corners[np.arange(len(f)), np.clip(feat - 1, 0, 2)] == at
         touches = np.where(feat == 0, True,
-                           np.where(feat <= 3, corners[np.arange(len(f)), np.clip(feat - 1, 0, 2)] == at,
-                                    _edge_has(corners, feat, at)))
+                           np.where(feat <= 3, at_corner, _edge_has(corners, feat, at)))
         rim = np.flatnonzero(~touches)
         if len(rim) == 0:
             break
