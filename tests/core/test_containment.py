@@ -123,3 +123,20 @@ def test_guard_lets_the_foil_creep_onto_the_points_instead_of_freezing_above_the
     assert radial.max() < 0.01, radial.max()
     diag = quality.bbox_diagonal(cloud.points)
     assert quality.enclosure(result.vertices, result.faces, cloud.points, 1e-3 * diag).all()
+
+
+def test_a_deep_point_is_tested_when_a_far_sheet_sweeps_over_it():
+    """The centre of a sphere is deep, and the foil around its nearest vertex does not move; the
+    opposite half of the foil is pushed through it. Only the sweep rule (any vertex may have
+    travelled the point's depth) calls its test."""
+    x, topo, around = _sphere(600)
+    centre = np.zeros((1, 3))
+    guard = Containment(centre, allowance=1e-9)
+    guard.enter_level(topo, around, x)
+    towards = x[guard.nearest[0]] / np.linalg.norm(x[guard.nearest[0]])
+    far = x @ towards < -0.2                       # far from the nearest vertex and its rings
+    moved = x.copy()
+    moved[far] += 1.3 * towards                    # the far sheet now lies beyond the centre
+    assert winding_numbers_exact(moved, topo.faces, centre)[0] < 0.5
+    guard.guard(x, moved, np.zeros(1, dtype=bool))
+    assert winding_numbers_exact(moved, topo.faces, centre)[0] > 0.5
