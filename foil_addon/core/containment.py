@@ -21,7 +21,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from . import parallel
-from .mesh import Topology, edge_face_pairs, face_edge_index, face_normals_areas, row_table
+from .mesh import (Topology, edge_face_pairs, edge_lengths, face_edge_index, face_normals_areas,
+                   row_table)
 
 GUARD_ROUNDS = 5    # stages of putting faces back (per point) before the whole step is undone
 MAX_GUARD_ROUNDS = 10  # rounds of tests in one guard, whatever the stages
@@ -202,8 +203,7 @@ class Containment:
         self.level = (topo, around, face_edges, edge_face_pairs(face_edges, len(topo.edges)))
         self.ring = neighbour_table(topo)
         self.travel = np.zeros(topo.n_vertices)
-        self.deep = DEEP_EDGES * float(np.linalg.norm(x[topo.edges[:, 1]] - x[topo.edges[:, 0]],
-                                                      axis=1).mean())
+        self.deep = DEEP_EDGES * float(edge_lengths(x, topo.edges).mean())
         self.survey(x)
 
     def _near(self, values: np.ndarray, reduce) -> np.ndarray:
