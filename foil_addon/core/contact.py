@@ -38,7 +38,7 @@ def support_contact(x: np.ndarray, normals: np.ndarray, free: np.ndarray, tree: 
         return push
     radius = reach + thickness
     dist, idx = tree.query(x[ids], k=min(SUPPORT_NEIGHBOURS, len(points)),
-                           distance_upper_bound=2.0 * radius, workers=parallel.QUERY_WORKERS)
+                           distance_upper_bound=2.0 * radius, workers=parallel.workers(len(ids)))
     found = np.isfinite(dist)
     if not found.any():
         return push
@@ -155,7 +155,7 @@ def point_face_contact(x: np.ndarray, free: np.ndarray, topo: Topology, around: 
     n = len(x)
     if nearest is None:
         dist, nearest = cKDTree(x).query(points, k=1, distance_upper_bound=reach,
-                                         workers=parallel.QUERY_WORKERS)
+                                         workers=parallel.workers(len(points)))
     else:   # each point's nearest vertex, as the enclosure guard last found it
         dist = np.linalg.norm(x[nearest] - points, axis=1)
         dist[dist > reach] = np.inf

@@ -36,14 +36,11 @@ def _dot(u, v):
     return np.einsum("...k,...k->...", u, v)
 
 
-def closest_on_triangles(p, a, b, c):
-    """Closest points on triangles (a, b, c) to p, all (k, 3), the feature each lies on, and its
-    barycentric weights (k, 3).
-
-    Feature codes: 0 face interior, 1/2/3 corner a/b/c, 4/5/6 edge ab/bc/ca (Ericson's regions).
-    """
-    ab, ac, ap, bp, cp = b - a, c - a, p - a, p - b, p - c
-    d1, d2, d3, d4, d5, d6 = _dot(ab, ap), _dot(ac, ap), _dot(ab, bp), _dot(ac, bp), _dot(ab, cp), _dot(ac, cp)
+def _regions(d1, d2, e, f, g):
+    """Feature codes and the barycentric weights of b and c of the closest points on triangles,
+    from the dot products d1 = ab.ap, d2 = ac.ap and the triangles' e = ab.ab, f = ab.ac,
+    g = ac.ac (Ericson's regions; the other four products follow from these). Any shape."""
+    d3, d4, d5, d6 = d1 - e, d2 - f, d1 - f, d2 - g
     vc, vb, va = d1 * d4 - d3 * d2, d5 * d2 - d1 * d6, d3 * d6 - d5 * d4
     conditions = [
         (d1 <= 0) & (d2 <= 0),
@@ -59,14 +56,40 @@ def closest_on_triangles(p, a, b, c):
         t_bc = (d4 - d3) / ((d4 - d3) + (d5 - d6))
         t_ca = d2 / (d2 - d6)
         denom = 1.0 / (va + vb + vc)
-    v, w = vb * denom, vc * denom
-    # Weights of b and c (a gets the rest) for each feature.
+        v, w = vb * denom, vc * denom
     wb = np.select([feature == 2, feature == 4, feature == 5, feature == 0],
                    [1.0, t_ab, 1.0 - t_bc, v], default=0.0)
     wc = np.select([feature == 3, feature == 5, feature == 6, feature == 0],
                    [1.0, t_bc, t_ca, w], default=0.0)
-    wb, wc = np.nan_to_num(wb), np.nan_to_num(wc)
+    return feature, np.nan_to_num(wb), np.nan_to_num(wc)
+
+
+def closest_on_triangles(p, a, b, c):
+    """Closest points on triangles (a, b, c) to p, all (k, 3), the feature each lies on, and its
+    barycentric weights (k, 3).
+
+    Feature codes: 0 face interior, 1/2/3 corner a/b/c, 4/5/6 edge ab/bc/ca (Ericson's regions).
+    """
+    ab, ac, ap = b - a, c - a, p - a
+    feature, wb, wc = _regions(_dot(ab, ap), _dot(ac, ap), _dot(ab, ab), _dot(ab, ac), _dot(ac, ac))
     return a + wb[:, None] * ab + wc[:, None] * ac, feature, np.stack([1.0 - wb - wc, wb, wc], axis=1)
+
+
+class _Frames(NamedTuple):
+    """Each face's corner a, edges ab and ac, and their dot products: computed once per test,
+    shared by every point that has the face among its candidates."""
+    a: np.ndarray
+    ab: np.ndarray
+    ac: np.ndarray
+    e: np.ndarray
+    f: np.ndarray
+    g: np.ndarray
+
+    @classmethod
+    def of(cls, x, faces):
+        a = x[faces[:, 0]]
+        ab, ac = x[faces[:, 1]] - a, x[faces[:, 2]] - a
+        return cls(a, ab, ac, _dot(ab, ab), _dot(ab, ac), _dot(ac, ac))
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -113,23 +136,26 @@ class Depths(NamedTuple):
     face: np.ndarray       # (q,) the closest face
 
 
-def _closest_around(x, topo, around, points, nearest):
-    """Closest point, feature code and face among the faces around each point's ``nearest``."""
+def _closest_around(frames, around, points, nearest):
+    """Closest point, feature code and face among the faces around each point's ``nearest``.
+
+    The squared distance to every candidate comes from dot products alone (|ap|^2 less the
+    weighted projections); only the chosen face's closest point is built."""
     cand = around[nearest]                                           # (q, d), -1 padded
     valid = cand >= 0
-    rows, cols = np.nonzero(valid)
-    faces = cand[rows, cols]
-    tri = topo.faces[faces]
-    p = points[rows]
-    closest, feature, _ = closest_on_triangles(p, x[tri[:, 0]], x[tri[:, 1]], x[tri[:, 2]])
-    dist = np.full(cand.shape, np.inf)
-    dist[rows, cols] = np.linalg.norm(p - closest, axis=1)
-    pick = np.argmin(dist, axis=1)
-    k = np.flatnonzero(valid.ravel())                                # flat index of each pair
-    order = np.empty(cand.size, dtype=np.int64)
-    order[k] = np.arange(len(k))
-    chosen = order[np.arange(len(cand)) * cand.shape[1] + pick]
-    return closest[chosen], feature[chosen], faces[chosen]
+    faces = np.where(valid, cand, 0)
+    ab, ac = frames.ab[faces], frames.ac[faces]
+    ap = points[:, None, :] - frames.a[faces]
+    d1, d2 = _dot(ab, ap), _dot(ac, ap)
+    e, f, g = frames.e[faces], frames.f[faces], frames.g[faces]
+    feature, wb, wc = _regions(d1, d2, e, f, g)
+    sq = _dot(ap, ap) - 2.0 * (wb * d1 + wc * d2) + wb * wb * e + 2.0 * wb * wc * f + wc * wc * g
+    pick = np.argmin(np.where(valid, sq, np.inf), axis=1)
+    rows = np.arange(len(cand))
+    face = faces[rows, pick]
+    wb, wc = wb[rows, pick][:, None], wc[rows, pick][:, None]
+    closest = frames.a[face] + wb * frames.ab[face] + wc * frames.ac[face]
+    return closest, feature[rows, pick], face
 
 
 def signed_depths(x, topo, around, face_edges, edge_faces, points, nearest) -> Depths:
@@ -141,7 +167,8 @@ def signed_depths(x, topo, around, face_edges, edge_faces, points, nearest) -> D
     the faces around that feature's corner nearest to the point (WALK_STEPS times at most).
     ``face_edges`` and ``edge_faces`` are ``mesh.face_edge_index`` and ``mesh.edge_face_pairs``.
     """
-    closest, feat, f = _closest_around(x, topo, around, points, nearest)
+    frames = _Frames.of(x, topo.faces)
+    closest, feat, f = _closest_around(frames, around, points, nearest)
     at = np.array(nearest, dtype=np.int64, copy=True)
     for _ in range(WALK_STEPS):
         corners = topo.faces[f]
@@ -153,7 +180,7 @@ def signed_depths(x, topo, around, face_edges, edge_faces, points, nearest) -> D
             break
         gaps = np.linalg.norm(x[corners[rim]] - points[rim, None, :], axis=2)
         at[rim] = corners[rim, np.argmin(gaps, axis=1)]
-        closest[rim], feat[rim], f[rim] = _closest_around(x, topo, around, points[rim], at[rim])
+        closest[rim], feat[rim], f[rim] = _closest_around(frames, around, points[rim], at[rim])
     normal = feature_normals(x, topo, around, face_edges, edge_faces, f, feat, topo.faces[f])
     gap = points - closest
     d = np.linalg.norm(gap, axis=1)
@@ -230,7 +257,7 @@ class Containment:
         and a point judged there can leave unseen.
         """
         p = self.points[ids]
-        _, v = cKDTree(x).query(p, k=1, workers=parallel.QUERY_WORKERS)
+        _, v = cKDTree(x).query(p, k=1, workers=parallel.workers(len(p)))
         found = signed_depths(x, *self.level, p, v)
         self.nearest[ids] = v
         return found

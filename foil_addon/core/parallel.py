@@ -5,3 +5,10 @@ All cores by default: the queries are the only part of a step that SciPy runs in
 """
 
 QUERY_WORKERS = -1
+PARALLEL_FROM = 20_000   # queries: below this, starting threads costs more than it saves
+
+
+def workers(n_queries: int) -> int:
+    """SciPy's ``workers`` for a query of ``n_queries`` points (2 threads save nothing on 14k,
+    half the time on 150k, and cost 80% extra on 500)."""
+    return QUERY_WORKERS if n_queries >= PARALLEL_FROM else 1
