@@ -102,8 +102,9 @@ SCALING = {"tag": "scaling", "n": 200_000, "targets": (10_000, 40_000, 160_000),
 
 # Wall-clock limit (seconds) for one method on one cloud, and for the figures of one mesh.
 # The peers stay far below these (at most ~60 s, CGAL at 200k); they bound a stuck foil, so that one
-# slow cloud cannot use up its tier's whole budget.
-TIMEOUT_BY_SIZE = {None: 30, 2_000: 30, 20_000: 130, 200_000: 240}
+# slow cloud cannot use up its tier's whole budget. The foil's slowest 2k clouds take 21-31 s (the
+# spot hit a 30 s limit once), hence 45 s there.
+TIMEOUT_BY_SIZE = {None: 30, 2_000: 45, 20_000: 130, 200_000: 240}
 SCALING_TIMEOUT = 240
 
 # --quick: what CI runs (under 3 minutes): the foil, CGAL alpha wrapping and the hull at 2,000 points.
