@@ -1,6 +1,7 @@
 """Threads the core's k-d tree queries may use (SciPy's ``workers``).
 
-All cores by default: the queries are the only part of a step that SciPy runs in parallel. Set
+All cores by default for queries of ``PARALLEL_FROM`` points or more (smaller ones run on one
+thread): the queries are the only part of a step that SciPy runs in parallel. Set
 ``QUERY_WORKERS = 1`` to hold a wrap to one thread, as the benchmark does for every method.
 """
 
