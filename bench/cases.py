@@ -84,8 +84,8 @@ class Tier:
 # the foil, CGAL (alpha 4d: 2d takes over a minute there), Open3D's Poisson and the hull.
 # Within a tier the peers run first (their cost is known), then the foil on the same clouds with its own
 # budget, so a slow foil can neither crowd the peers out nor run past the 20 minutes.
-# The foil on the 200k bunny (about 12 minutes alone) and its scaling series (about 45 minutes) cannot
-# fit: they run with --all, and the default run gives their time to the foil's 20k clouds (40-90 s
+# The foil on the 200k bunny (about 10 minutes alone) and its scaling series (about 7 minutes) cannot
+# fit: they run with --all (the series alone: report.SCALING_COMMAND), and the default run gives their time to the foil's 20k clouds (40-90 s
 # each), so that the 20k comparison covers every cloud.
 TIERS = (
     Tier("2k", 2_000, 0.0, ALL_METHODS, 85, 130),
@@ -105,7 +105,7 @@ SCALING = {"tag": "scaling", "n": 200_000, "targets": (10_000, 40_000, 160_000),
 # slow cloud cannot use up its tier's whole budget. The foil's slowest 2k clouds take 21-31 s (the
 # spot hit a 30 s limit once), hence 45 s there.
 TIMEOUT_BY_SIZE = {None: 30, 2_000: 45, 20_000: 130, 200_000: 240}
-SCALING_TIMEOUT = 240
+SCALING_TIMEOUT = 600   # the 160k run took 223 s once and passed 240 s the next time
 
 # --quick: what CI runs (under 3 minutes): the foil, CGAL alpha wrapping and the hull at 2,000 points.
 QUICK = {

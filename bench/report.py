@@ -196,8 +196,37 @@ def fit_slope(xs, ys):
     return sum((p[0] - mx) * (p[1] - my) for p in pts) / sxx
 
 
+SCALING_RESULTS = os.path.join(HERE, "results", "scaling", "results.json")
+SCALING_COMMAND = "python bench/run.py --all --methods foil --clouds none --out bench/results/scaling"
+
+
+def scaling_runs(results) -> tuple[list, dict | None]:
+    """The scaling rows to report and the separate run they come from (None: this run's own).
+
+    The default run skips the series (it would not fit in 20 minutes); then the last series run on
+    its own (SCALING_COMMAND) is shown, named as such, rather than a table of 'not run'."""
+    own = results.get("scaling") or []
+    if any(r.get("status") == "ok" for r in own) or not os.path.exists(SCALING_RESULTS):
+        return own, None
+    with open(SCALING_RESULTS) as fh:
+        separate = json.load(fh)
+    return (separate.get("scaling") or own), separate
+
+
+def scaling_intro(results) -> str:
+    sc, separate = scaling_runs(results)
+    first = sc[0] if sc else {}
+    text = (f"The foil on the {first.get('cloud', '?')} cloud ({_num(first.get('n'))} points) with "
+            "`FoilParams(target_vertices=...)`; time and memory only.")
+    if separate is not None:
+        text += (f" This run did not include the series: the figures are from a separate run at "
+                 f"commit {separate.get('machine', {}).get('commit', '?')} (`{SCALING_COMMAND}`, "
+                 f"{separate.get('total_s', 0):.0f} s).")
+    return text
+
+
 def scaling_table(results) -> str:
-    sc = results.get("scaling") or []
+    sc, _ = scaling_runs(results)
     if not sc:
         return "_No scaling run._"
     lines = ["| target vertices | final vertices | status | time s | iterations | ms / iteration "
@@ -287,8 +316,8 @@ TIER_NOTES = {
     "default": "The default run is budgeted to finish in under 20 minutes on this 2-core machine "
                "(`TIERS` in bench/cases.py): every cloud and every method at 2,000 points; fewer clouds "
                "and one method per family at 20,000; the bunny with CGAL (alpha 4d), Open3D Poisson "
-               "and the convex hull at 200,000 (the foil there, about 12 minutes, and its scaling "
-               "series, about 45, run with `--all`). Each tier may start runs until its "
+               "and the convex hull at 200,000 (the foil there, about 10 minutes, and its scaling "
+               "series, about 7, run with `--all`). Each tier may start runs until its "
                "cumulative budget has passed; a run not started in time is listed as 'not run'. "
                "`python bench/run.py --all` runs the complete matrix (every cloud x 2k/20k/200k x "
                "clean/noisy x every method) without a budget.",
@@ -469,9 +498,7 @@ def benchmarks_md(results, figure_rel) -> str:
         "",
         "## Foil scaling",
         "",
-        f"The foil on the {(results.get('scaling') or [{}])[0].get('cloud', '?')} cloud "
-        f"({_num((results.get('scaling') or [{}])[0].get('n'))} points) with "
-        "`FoilParams(target_vertices=...)`; time and memory only.",
+        scaling_intro(results),
         "",
         scaling_table(results),
         "",

@@ -374,6 +374,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.resume_figures:
         return resume_figures(args)
+    import report  # bench/report.py
 
     mode = "quick" if args.quick else ("all" if args.all else "default")
     out = os.path.abspath(args.out or os.path.join(HERE, "results", mode))
@@ -474,8 +475,8 @@ def main(argv=None) -> int:
                     "noise": 0.0, "target_vertices": target, "tier": "scaling", "method": "foil"}
             if skip:
                 scaling_rows.append({**base, "status": "not run", "reason": (
-                    "not in the default run: the series takes about 45 min here; "
-                    "bench/run.py --all runs it (BENCHMARKS.md's reading has a hand-run series)")})
+                    "not in the default run: the series takes about 7 min here and runs on its "
+                    "own with " + report.SCALING_COMMAND)})
                 continue
             if "error" in info:
                 scaling_rows.append({**base, "status": "failed", "reason": info["error"]})
@@ -533,8 +534,6 @@ def main(argv=None) -> int:
         json.dump(results, fh, indent=1, default=str)
     write_csv(os.path.join(out, "results.csv"), rows + scaling_rows)
     log(f"results: {os.path.join(out, 'results.json')} ({total:.0f} s)")
-
-    import report  # bench/report.py
 
     for p in report.write_all(results, report_dir, publish=(report_dir == ROOT)):
         log(f"wrote {p}")

@@ -118,3 +118,24 @@ def test_foil_rows_are_reported(quick_run):
             assert r["extra"]["iterations"] >= 1
         else:
             assert r["reason"]
+
+
+def test_report_shows_the_separate_scaling_series_when_the_run_skipped_it(tmp_path, monkeypatch):
+    report = _import_bench("report")
+    skipped = {"scaling": [{"target_vertices": t, "cloud": "sphere", "n": 200_000,
+                            "status": "not run", "reason": "not in the default run"}
+                           for t in (10_000, 40_000)]}
+    separate = {"machine": {"commit": "abc1234"}, "total_s": 400.0, "scaling": [
+        {"target_vertices": t, "cloud": "sphere", "n": 200_000, "status": "ok", "time_s": s,
+         "vertices": t, "extra": {"final_vertices": t, "iterations": 60, "s_per_iteration": s / 60}}
+        for t, s in ((10_000, 80.0), (40_000, 160.0))]}
+    path = tmp_path / "results.json"
+    monkeypatch.setattr(report, "SCALING_RESULTS", str(path))
+    assert "not in the default run" in report.scaling_table(skipped)   # no separate series
+    path.write_text(json.dumps(separate))
+    table = report.scaling_table(skipped)
+    assert "not in the default run" not in table and "| 40,000 | 40,000 | ok | 160" in table
+    assert "time **0.5**" in table                              # 2x the time for 4x the vertices
+    assert "abc1234" in report.scaling_intro(skipped)
+    own = {"scaling": separate["scaling"][:1]}                  # a run's own series comes first
+    assert "abc1234" not in report.scaling_intro(own)
