@@ -17,6 +17,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from . import parallel
+from .containment import FaceFrames, dot
 from .mesh import Topology, face_normals_areas, row_table
 
 SUPPORT_NEIGHBOURS = 16
@@ -165,26 +166,20 @@ def point_face_contact(x: np.ndarray, free: np.ndarray, topo: Topology, around: 
     p = points[near]
     cand = around[nearest[near]]                                    # (q, d)
     valid = cand >= 0
-    f = topo.faces[np.where(valid, cand, 0)]                        # (q, d, 3)
-    a, b, c = x[f[..., 0]], x[f[..., 1]], x[f[..., 2]]
-    normal = np.cross(b - a, c - a)
-    area2 = np.linalg.norm(normal, axis=-1)
-    normal /= np.maximum(area2, 1e-300)[..., None]
-    rel = p[:, None, :] - a
-    height = np.einsum("qdk,qdk->qd", rel, normal)
-    proj = rel - height[..., None] * normal
-    # Barycentric coordinates of the projection.
-    v0, v1 = b - a, c - a
-    d00 = np.einsum("qdk,qdk->qd", v0, v0)
-    d01 = np.einsum("qdk,qdk->qd", v0, v1)
-    d11 = np.einsum("qdk,qdk->qd", v1, v1)
-    d20 = np.einsum("qdk,qdk->qd", proj, v0)
-    d21 = np.einsum("qdk,qdk->qd", proj, v1)
-    denom = np.maximum(d00 * d11 - d01 * d01, 1e-300)
-    wb = (d11 * d20 - d01 * d21) / denom
-    wc = (d00 * d21 - d01 * d20) / denom
+    fid = np.where(valid, cand, 0)
+    # Per-face data once, then three dot products per point-face pair.
+    frames = FaceFrames.of(x, topo.faces)
+    unit, area = face_normals_areas(x, topo.faces)
+    inv = 1.0 / np.maximum(frames.e * frames.g - frames.f ** 2, 1e-300)
+    ap = p[:, None, :] - frames.a[fid]
+    height = dot(ap, unit[fid])
+    d1, d2 = dot(ap, frames.ab[fid]), dot(ap, frames.ac[fid])
+    e, g, fg, inv = frames.e[fid], frames.g[fid], frames.f[fid], inv[fid]
+    # Barycentric coordinates of the projection onto each face's plane.
+    wb = (g * d1 - fg * d2) * inv
+    wc = (e * d2 - fg * d1) * inv
     wa = 1.0 - wb - wc
-    inside = valid & (wa >= -1e-9) & (wb >= -1e-9) & (wc >= -1e-9) & (area2 > 0)
+    inside = valid & (wa >= -1e-9) & (wb >= -1e-9) & (wc >= -1e-9) & (area[fid] > 0)
     violation = np.where(inside, height + thickness, -np.inf)
     best = violation.argmax(axis=1)
     rows = np.arange(len(p))
@@ -193,12 +188,13 @@ def point_face_contact(x: np.ndarray, free: np.ndarray, topo: Topology, around: 
     if not hit.any():
         return np.zeros_like(x)
     rows, best, amount = rows[hit], best[hit], amount[hit]
-    corners = f[rows, best]                                         # (h, 3)
+    face = fid[rows, best]
+    corners = topo.faces[face]                                      # (h, 3)
     weights = np.stack([wa[rows, best], wb[rows, best], wc[rows, best]], axis=1)
     weights = np.clip(weights, 0.0, 1.0) * free[corners]
     norm2 = np.maximum((weights ** 2).sum(axis=1), 1e-12)
     scale = (amount / norm2)[:, None] * weights                     # (h, 3) per corner
-    direction = normal[rows, best]                                  # (h, 3)
+    direction = unit[face]                                          # (h, 3)
     shift = np.zeros_like(x)
     count = np.bincount(corners.ravel(), (weights > 0).ravel().astype(float), minlength=n)
     for axis in range(3):

@@ -32,7 +32,8 @@ DEEP_EDGES = 2.0    # deeper than this many foil edges, any part of the foil may
 GIVE_UP = 3         # whole steps undone in a row before the points to blame are let go
 
 
-def _dot(u, v):
+def dot(u, v):
+    """Row-wise dot products over the last axis, any leading shape."""
     return np.einsum("...k,...k->...", u, v)
 
 
@@ -71,13 +72,13 @@ def closest_on_triangles(p, a, b, c):
     Feature codes: 0 face interior, 1/2/3 corner a/b/c, 4/5/6 edge ab/bc/ca (Ericson's regions).
     """
     ab, ac, ap = b - a, c - a, p - a
-    feature, wb, wc = _regions(_dot(ab, ap), _dot(ac, ap), _dot(ab, ab), _dot(ab, ac), _dot(ac, ac))
+    feature, wb, wc = _regions(dot(ab, ap), dot(ac, ap), dot(ab, ab), dot(ab, ac), dot(ac, ac))
     return a + wb[:, None] * ab + wc[:, None] * ac, feature, np.stack([1.0 - wb - wc, wb, wc], axis=1)
 
 
-class _Frames(NamedTuple):
-    """Each face's corner a, edges ab and ac, and their dot products: computed once per test,
-    shared by every point that has the face among its candidates."""
+class FaceFrames(NamedTuple):
+    """Each face's corner a, edges ab and ac, and their dot products: computed once per call,
+    shared by every point that has the face among its candidates (enclosure test and mend)."""
     a: np.ndarray
     ab: np.ndarray
     ac: np.ndarray
@@ -89,7 +90,7 @@ class _Frames(NamedTuple):
     def of(cls, x, faces):
         a = x[faces[:, 0]]
         ab, ac = x[faces[:, 1]] - a, x[faces[:, 2]] - a
-        return cls(a, ab, ac, _dot(ab, ab), _dot(ab, ac), _dot(ac, ac))
+        return cls(a, ab, ac, dot(ab, ab), dot(ab, ac), dot(ac, ac))
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -104,7 +105,7 @@ def _vertex_pseudo_normals(x, faces, around, v):
     a, b, c = (np.take_along_axis(F, ((k + s) % 3)[..., None], axis=2)[..., 0] for s in range(3))
     u, w = x[b] - x[a], x[c] - x[a]
     n = np.cross(u, w)
-    angle = np.where(valid, np.arctan2(np.linalg.norm(n, axis=-1), _dot(u, w)), 0.0)
+    angle = np.where(valid, np.arctan2(np.linalg.norm(n, axis=-1), dot(u, w)), 0.0)
     return (angle[..., None] * _unit(n)).sum(axis=1)
 
 
@@ -146,10 +147,10 @@ def _closest_around(frames, around, points, nearest):
     faces = np.where(valid, cand, 0)
     ab, ac = frames.ab[faces], frames.ac[faces]
     ap = points[:, None, :] - frames.a[faces]
-    d1, d2 = _dot(ab, ap), _dot(ac, ap)
+    d1, d2 = dot(ab, ap), dot(ac, ap)
     e, f, g = frames.e[faces], frames.f[faces], frames.g[faces]
     feature, wb, wc = _regions(d1, d2, e, f, g)
-    sq = _dot(ap, ap) - 2.0 * (wb * d1 + wc * d2) + wb * wb * e + 2.0 * wb * wc * f + wc * wc * g
+    sq = dot(ap, ap) - 2.0 * (wb * d1 + wc * d2) + wb * wb * e + 2.0 * wb * wc * f + wc * wc * g
     pick = np.argmin(np.where(valid, sq, np.inf), axis=1)
     rows = np.arange(len(cand))
     face = faces[rows, pick]
@@ -167,7 +168,7 @@ def signed_depths(x, topo, around, face_edges, edge_faces, points, nearest) -> D
     the faces around that feature's corner nearest to the point (WALK_STEPS times at most).
     ``face_edges`` and ``edge_faces`` are ``mesh.face_edge_index`` and ``mesh.edge_face_pairs``.
     """
-    frames = _Frames.of(x, topo.faces)
+    frames = FaceFrames.of(x, topo.faces)
     closest, feat, f = _closest_around(frames, around, points, nearest)
     at = np.array(nearest, dtype=np.int64, copy=True)
     for _ in range(WALK_STEPS):
@@ -184,7 +185,7 @@ def signed_depths(x, topo, around, face_edges, edge_faces, points, nearest) -> D
     normal = feature_normals(x, topo, around, face_edges, edge_faces, f, feat, topo.faces[f])
     gap = points - closest
     d = np.linalg.norm(gap, axis=1)
-    sign = np.where(_dot(gap, normal) > 0, -1.0, 1.0)
+    sign = np.where(dot(gap, normal) > 0, -1.0, 1.0)
     return Depths(sign * d, f)
 
 
