@@ -169,7 +169,9 @@ def point_face_contact(x: np.ndarray, free: np.ndarray, topo: Topology, around: 
     fid = np.where(valid, cand, 0)
     # Per-face data once, then three dot products per point-face pair.
     frames = FaceFrames.of(x, topo.faces)
-    unit, area = face_normals_areas(x, topo.faces)
+    cross = np.cross(frames.ab, frames.ac)
+    double_area = np.linalg.norm(cross, axis=1)
+    unit = cross / np.maximum(double_area, 1e-300)[:, None]
     inv = 1.0 / np.maximum(frames.e * frames.g - frames.f ** 2, 1e-300)
     ap = p[:, None, :] - frames.a[fid]
     height = dot(ap, unit[fid])
@@ -179,7 +181,7 @@ def point_face_contact(x: np.ndarray, free: np.ndarray, topo: Topology, around: 
     wb = (g * d1 - fg * d2) * inv
     wc = (e * d2 - fg * d1) * inv
     wa = 1.0 - wb - wc
-    inside = valid & (wa >= -1e-9) & (wb >= -1e-9) & (wc >= -1e-9) & (area[fid] > 0)
+    inside = valid & (wa >= -1e-9) & (wb >= -1e-9) & (wc >= -1e-9) & (double_area[fid] > 0)
     violation = np.where(inside, height + thickness, -np.inf)
     best = violation.argmax(axis=1)
     rows = np.arange(len(p))
