@@ -137,26 +137,43 @@ class Depths(NamedTuple):
     face: np.ndarray       # (q,) the closest face
 
 
+def _squared_distances(pp, d1, d2, e, f, g):
+    """Squared distances from points to triangles, from |ap|^2 = pp, d1 = ab.ap, d2 = ac.ap and
+    the triangles' e = ab.ab, f = ab.ac, g = ac.ac: to the plane where the projection falls inside
+    the triangle, else to the nearest of the three edges (the same as Ericson's regions, with
+    fewer passes over the data). Any shape; NaN only for degenerate triangles."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / (e * g - f * f)
+        v, w = (g * d1 - f * d2) * inv, (e * d2 - f * d1) * inv
+        plane = pp - (v * d1 + w * d2)
+        t = np.clip(d1 / e, 0.0, 1.0)
+        edge = pp - t * (2.0 * d1 - t * e)
+        t = np.clip(d2 / g, 0.0, 1.0)
+        np.fmin(edge, pp - t * (2.0 * d2 - t * g), out=edge)
+        h, bb = d2 - d1 - f + e, e + g - 2.0 * f            # bc.bp and bc.bc
+        t = np.clip(h / bb, 0.0, 1.0)
+        np.fmin(edge, pp - 2.0 * d1 + e - t * (2.0 * h - t * bb), out=edge)
+    return np.where((v >= 0) & (w >= 0) & (v + w <= 1.0), plane, edge)
+
+
 def _closest_around(frames, around, points, nearest):
     """Closest point, feature code and face among the faces around each point's ``nearest``.
 
-    The squared distance to every candidate comes from dot products alone (|ap|^2 less the
-    weighted projections); only the chosen face's closest point is built."""
+    The squared distance to every candidate comes from dot products alone; the feature and the
+    closest point are built for the chosen face only."""
     cand = around[nearest]                                           # (q, d), -1 padded
     valid = cand >= 0
     faces = np.where(valid, cand, 0)
-    ab, ac = frames.ab[faces], frames.ac[faces]
     ap = points[:, None, :] - frames.a[faces]
-    d1, d2 = dot(ab, ap), dot(ac, ap)
-    e, f, g = frames.e[faces], frames.f[faces], frames.g[faces]
-    feature, wb, wc = _regions(d1, d2, e, f, g)
-    sq = dot(ap, ap) - 2.0 * (wb * d1 + wc * d2) + wb * wb * e + 2.0 * wb * wc * f + wc * wc * g
-    pick = np.argmin(np.where(valid, sq, np.inf), axis=1)
+    d1, d2 = dot(frames.ab[faces], ap), dot(frames.ac[faces], ap)
+    sq = _squared_distances(dot(ap, ap), d1, d2, frames.e[faces], frames.f[faces], frames.g[faces])
+    pick = np.argmin(np.where(valid & ~np.isnan(sq), sq, np.inf), axis=1)
     rows = np.arange(len(cand))
     face = faces[rows, pick]
-    wb, wc = wb[rows, pick][:, None], wc[rows, pick][:, None]
-    closest = frames.a[face] + wb * frames.ab[face] + wc * frames.ac[face]
-    return closest, feature[rows, pick], face
+    feature, wb, wc = _regions(d1[rows, pick], d2[rows, pick], frames.e[face], frames.f[face],
+                               frames.g[face])
+    closest = frames.a[face] + wb[:, None] * frames.ab[face] + wc[:, None] * frames.ac[face]
+    return closest, feature, face
 
 
 def signed_depths(x, topo, around, face_edges, edge_faces, points, nearest) -> Depths:

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from foil_addon.core import clouds, quality, wrap, FoilParams
-from foil_addon.core.containment import Containment, closest_on_triangles, signed_depths
+from foil_addon.core.containment import (Containment, _squared_distances, closest_on_triangles, dot,
+                                         signed_depths)
 from foil_addon.core.contact import vertex_faces
 from foil_addon.core.distance import point_triangle_sq
 from foil_addon.core.mesh import Topology, edge_face_pairs, face_edge_index
@@ -23,6 +24,17 @@ def test_closest_points_match_an_independent_distance():
     np.testing.assert_allclose(weights[:, :1] * a + weights[:, 1:2] * b + weights[:, 2:] * c,
                                closest, atol=1e-12)
     assert set(np.unique(feature)) == set(range(7))   # every region was exercised
+
+
+def test_squared_distances_from_dot_products_match_an_independent_distance():
+    rng = np.random.default_rng(5)
+    a, b, c = rng.normal(size=(3, 2000, 3))
+    p = rng.normal(size=(2000, 3)) * 2.0
+    p[:200] = a[:200] + 0.3 * (b[:200] - a[:200]) + 0.3 * (c[:200] - a[:200])   # in the face
+    ab, ac, ap = b - a, c - a, p - a
+    sq = _squared_distances(dot(ap, ap), dot(ab, ap), dot(ac, ap), dot(ab, ab), dot(ab, ac),
+                            dot(ac, ac))
+    np.testing.assert_allclose(sq, point_triangle_sq(p, a, b, c), rtol=1e-9, atol=1e-12)
 
 
 def _sphere(n=400):
