@@ -62,7 +62,7 @@ def self_collision(x: np.ndarray, normals: np.ndarray, free: np.ndarray, topo: T
     Sheets that face each other with their outsides (the two walls of a dent) are left alone:
     pressure already pulls them apart.
     """
-    pairs = cKDTree(x).query_pairs(gap, output_type="ndarray")
+    pairs = parallel.step_tree(x).query_pairs(gap, output_type="ndarray")
     shift = np.zeros_like(x)
     if len(pairs) == 0:
         return shift
@@ -155,7 +155,7 @@ def point_face_contact(x: np.ndarray, free: np.ndarray, topo: Topology, around: 
     """
     n = len(x)
     if nearest is None:
-        dist, nearest = cKDTree(x).query(points, k=1, distance_upper_bound=reach,
+        dist, nearest = parallel.step_tree(x).query(points, k=1, distance_upper_bound=reach,
                                          workers=parallel.workers(len(points)))
     else:   # each point's nearest vertex, as the enclosure guard last found it
         dist = np.linalg.norm(x[nearest] - points, axis=1)

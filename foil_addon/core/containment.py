@@ -18,7 +18,6 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from . import parallel
 from .mesh import (Topology, edge_face_pairs, edge_lengths, face_edge_index, face_normals_areas,
@@ -275,7 +274,7 @@ class Containment:
         and a point judged there can leave unseen.
         """
         p = self.points[ids]
-        _, v = cKDTree(x).query(p, k=1, workers=parallel.workers(len(p)))
+        _, v = parallel.step_tree(x).query(p, k=1, workers=parallel.workers(len(p)))
         found = signed_depths(x, *self.level, p, v)
         self.nearest[ids] = v
         return found

@@ -6,8 +6,8 @@ Each function takes positions and static data and returns (n, 3) forces; none ke
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
+from . import parallel
 from .mesh import Topology
 
 
@@ -55,7 +55,7 @@ def stiffness_decay(x: np.ndarray, topo: Topology, fixed: np.ndarray, spacing: f
     """
     if strength == 0 or not fixed.any():
         return np.ones(len(topo.edges))
-    r, _ = cKDTree(x[fixed]).query(x, k=1, distance_upper_bound=radius)
+    r, _ = parallel.step_tree(x[fixed]).query(x, k=1, distance_upper_bound=radius)
     r = np.minimum(r, radius)
     r_edge = 0.5 * (r[topo.edges[:, 0]] + r[topo.edges[:, 1]])
     return 1.0 / (1.0 + strength * r_edge / spacing)
