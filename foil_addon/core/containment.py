@@ -214,12 +214,12 @@ def neighbour_table(topo: Topology) -> np.ndarray:
 class Containment:
     """Per-point bookkeeping of the invariant; ``guard`` repairs a proposed step in place.
 
-    Each point remembers its nearest foil vertex (from a k-d tree at its last test), its depth
-    then, and ``reach``: a bound on how far any vertex within two rings of that vertex has moved
-    since (each step adds the rings' largest displacement). It is tested again once the reach may
-    have used the depth up. A point deeper than DEEP_EDGES foil edges is also tested once any vertex
-    may have moved that far (``global_reach`` adds each step's largest displacement): so deep, a
-    part of the foil other than that vertex's rings may be the one that reaches it.
+    Each point remembers its nearest foil vertex (from a k-d tree at its last test) and
+    its depth at its last test. It is tested again once the foil within two rings of that vertex
+    may have travelled as far as the depth: ``travel`` sums every vertex's displacements. A point
+    deeper than DEEP_EDGES foil edges is also tested once any vertex may have travelled that far
+    (``sweep`` sums the largest displacement of each step): so deep, a part of the foil other than
+    that vertex's rings may be the one that reaches it.
     """
 
     def __init__(self, points: np.ndarray, allowance: float):
@@ -227,23 +227,26 @@ class Containment:
         self.allowance = allowance          # how far outside still counts as on the surface
         n = len(points)
         self.depth = np.zeros(n)            # signed distance at the last test
-        self.reach = np.zeros(n)            # how far the rings may have moved since
-        self.global_reach = np.zeros(n)     # how far any vertex may have moved since
+        self.stamp = np.zeros(n)            # least travel near the point at its last test
         self.nearest = np.zeros(n, dtype=np.int64)
         self.lost = np.zeros(n, dtype=bool)  # found outside at a survey: not guarded
         self.level = None
         self.ring = None
-        self.deep = np.inf                  # depth beyond which global_reach also calls a test
+        self.travel = None
+        self.sweep = 0.0                    # sum over steps of the largest vertex displacement
+        self.sweep_stamp = np.zeros(n)      # sweep at each point's last test
+        self.deep = np.inf                  # depth beyond which the sweep also calls a test
         self.undone = False                 # the last guard had to undo its whole step
         self.undone_streak = 0
 
     def enter_level(self, topo: Topology, around: np.ndarray, x: np.ndarray) -> None:
         """A new topology for the foil ``x``: every point is tested again. The depths on record
-        may date from long before (a point far inside is not tested while the foil moves
-        towards it), and the reach that would have called for their test starts over here."""
+        may date from long before (a point far inside is not tested while the foil travels
+        towards it), and the travel that would have called for their test starts over here."""
         face_edges = face_edge_index(topo)
         self.level = (topo, around, face_edges, edge_face_pairs(face_edges, len(topo.edges)))
         self.ring = neighbour_table(topo)
+        self.travel = np.zeros(topo.n_vertices)
         self.deep = DEEP_EDGES * float(edge_lengths(x, topo.edges).mean())
         self.survey(x)
 
@@ -259,8 +262,8 @@ class Containment:
         where it is.
         """
         self.depth = self._test(x, np.arange(len(self.points))).depth   # sets self.nearest too
-        self.reach[:] = 0.0
-        self.global_reach[:] = 0.0
+        self.stamp = self._near(self.travel, np.min)[self.nearest]
+        self.sweep_stamp[:] = self.sweep
         self.lost = self.depth < -LOST_ALLOWANCES * self.allowance
 
     def _test(self, x, ids):
@@ -290,23 +293,20 @@ class Containment:
         topo = self.level[0]
         back = np.zeros(len(x), dtype=bool)
         self.undone = False
-        # Whatever the guards put back stays between x_old and x, so the step's displacements
-        # bound how far the foil can move between a test in this step and its end.
-        step = np.linalg.norm(x - x_old, axis=1)
-        step_near, step_max = self._near(step, np.max), float(step.max(initial=0.0))
         if changed is None:
-            near = self.depth - (self.reach + step_near[self.nearest]) <= self.allowance
-            near |= ((self.depth > self.deep)
-                     & (self.depth - (self.global_reach + step_max) <= self.allowance))
+            step = np.linalg.norm(x - x_old, axis=1)
+            proposed = self._near(self.travel + step, np.max)
+            near = self.depth - (proposed[self.nearest] - self.stamp) <= self.allowance
+            swept = self.sweep + float(step.max(initial=0.0)) - self.sweep_stamp
+            near |= (self.depth > self.deep) & (self.depth - swept <= self.allowance)
         else:
             near = changed[self.ring].any(axis=1)[self.nearest]
         due = np.flatnonzero(near & ~self.lost & ~skip)
-        tested = np.zeros(len(self.points), dtype=bool)
+        before = self._near(self.travel, np.min)   # conservative stamp: this step counts again
         # A point may end a step a hair outside (under the allowance, or when putting faces back
         # could not help); it must not go any further out.
         limit = np.minimum(-self.allowance, self.depth[due])
-        depth_before, nearest_before = self.depth[due], self.nearest[due]
-        reach_before, global_before = self.reach[due], self.global_reach[due]
+        depth_before = self.depth[due]
         # Each due point's margin over its limit: its depth at its last test, less how far the
         # vertices around it were put back since. A point is tested again only once that could
         # have used its margin up (a depth moves no more than the surface around it).
@@ -323,9 +323,8 @@ class Containment:
                 break
             ids = due[again]
             found = self._test(x, ids)
-            self.reach[ids] = step_near[self.nearest[ids]]
-            self.global_reach[ids] = step_max
-            tested[ids] = True
+            self.stamp[ids] = before[self.nearest[ids]]
+            self.sweep_stamp[ids] = self.sweep
             self.depth[ids] = found.depth
             margin[again] = found.depth - limit[again]
             bad = margin[again] < 0
@@ -357,18 +356,15 @@ class Containment:
         if bad.any():      # still outside after every stage, or out of rounds
             x[:] = x_old
             back[:] = True
-            self.depth[due], self.nearest[due] = depth_before, nearest_before
-            self.reach[due], self.global_reach[due] = reach_before, global_before
-            tested[:] = False
+            self.depth[due] = depth_before
             self.undone = True
             self.undone_streak += 1
             if self.undone_streak >= GIVE_UP:    # the local test disagrees with itself
                 self.lost[ids[bad]] = True
         else:
             self.undone_streak = 0
-        if changed is None:    # a later guard of the step only puts vertices back, towards x_old
+        if changed is None:    # a later guard of the step only puts vertices back: no travel
             moved = np.linalg.norm(x - x_old, axis=1)
-            untested = ~tested
-            self.reach[untested] += self._near(moved, np.max)[self.nearest[untested]]
-            self.global_reach[untested] += float(moved.max(initial=0.0))
+            self.travel += moved
+            self.sweep += float(moved.max(initial=0.0))
         return back

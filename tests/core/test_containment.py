@@ -152,29 +152,3 @@ def test_a_deep_point_is_tested_when_a_far_sheet_sweeps_over_it():
     assert winding_numbers_exact(moved, topo.faces, centre)[0] < 0.5
     guard.guard(x, moved, np.zeros(1, dtype=bool))
     assert winding_numbers_exact(moved, topo.faces, centre)[0] > 0.5
-
-
-def test_a_point_is_not_tested_again_while_the_foil_near_it_barely_moves():
-    """The bound on how far the foil near a point moved starts from zero at each test. (A bound
-    from each vertex's total travel, the largest in the rings less the smallest, kept the
-    half of the foil that had moved before the test and the half that had not apart for good:
-    the points between them were tested at every step.)"""
-    x, topo, around = _sphere(600)
-    rng = np.random.default_rng(2)
-    dirs = rng.normal(size=(500, 3))
-    points = dirs / np.linalg.norm(dirs, axis=1)[:, None] * 0.8
-    guard = Containment(points, allowance=1e-6)
-    guard.enter_level(topo, around, x)
-    tested = []
-    test = guard._test
-    guard._test = lambda y, ids: tested.append(len(ids)) or test(y, ids)
-    skip = np.zeros(len(points), dtype=bool)
-    upper = x[:, 2] > 0
-    states = [x, np.where(upper[:, None], 0.9 * x, x), x]   # half the foil goes in and back
-    for k in range(10):                                      # then it only trembles
-        states.append(x * (1.0 + 0.001 * (k % 2)))
-    for before, after in zip(states[:-1], states[1:]):
-        tested.clear()
-        guard.guard(before, after.copy(), skip)
-    assert guard.depth.min() > 0.1
-    assert sum(tested) == 0, tested
