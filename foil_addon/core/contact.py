@@ -172,7 +172,7 @@ def point_face_contact(x: np.ndarray, free: np.ndarray, topo: Topology, around: 
     cross = np.cross(frames.ab, frames.ac)
     double_area = np.linalg.norm(cross, axis=1)
     unit = cross / np.maximum(double_area, 1e-300)[:, None]
-    inv = 1.0 / np.maximum(frames.e * frames.g - frames.f ** 2, 1e-300)
+    inv = 1.0 / np.maximum(frames.det, 1e-300)
     ap = p[:, None, :] - frames.a[fid]
     height = dot(ap, unit[fid])
     d1, d2 = dot(ap, frames.ab[fid]), dot(ap, frames.ac[fid])

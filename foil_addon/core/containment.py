@@ -76,20 +76,23 @@ def closest_on_triangles(p, a, b, c):
 
 
 class FaceFrames(NamedTuple):
-    """Each face's corner a, edges ab and ac, and their dot products: computed once per call,
-    shared by every point that has the face among its candidates (enclosure test and mend)."""
+    """Each face's corner a, edges ab and ac, their dot products and the determinant e g - f^2 of
+    its barycentric system: computed once per call, shared by every point that has the face
+    among its candidates (enclosure test and mend)."""
     a: np.ndarray
     ab: np.ndarray
     ac: np.ndarray
     e: np.ndarray
     f: np.ndarray
     g: np.ndarray
+    det: np.ndarray
 
     @classmethod
     def of(cls, x, faces):
         a = x[faces[:, 0]]
         ab, ac = x[faces[:, 1]] - a, x[faces[:, 2]] - a
-        return cls(a, ab, ac, dot(ab, ab), dot(ab, ac), dot(ac, ac))
+        e, f, g = dot(ab, ab), dot(ab, ac), dot(ac, ac)
+        return cls(a, ab, ac, e, f, g, e * g - f * f)
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -136,13 +139,13 @@ class Depths(NamedTuple):
     face: np.ndarray       # (q,) the closest face
 
 
-def _squared_distances(pp, d1, d2, e, f, g):
+def _squared_distances(pp, d1, d2, e, f, g, inv):
     """Squared distances from points to triangles, from |ap|^2 = pp, d1 = ab.ap, d2 = ac.ap and
-    the triangles' e = ab.ab, f = ab.ac, g = ac.ac: to the plane where the projection falls inside
-    the triangle, else to the nearest of the three edges (the same as Ericson's regions, with
-    fewer passes over the data). Any shape; NaN only for degenerate triangles."""
+    the triangles' e = ab.ab, f = ab.ac, g = ac.ac and inv = 1 / (e g - f^2): to the plane where
+    the projection falls inside the triangle, else to the nearest of the three edges (the same as
+    Ericson's regions, with fewer passes over the data). Any shape; NaN only for degenerate
+    triangles."""
     with np.errstate(divide="ignore", invalid="ignore"):
-        inv = 1.0 / (e * g - f * f)
         v, w = (g * d1 - f * d2) * inv, (e * d2 - f * d1) * inv
         plane = pp - (v * d1 + w * d2)
         t = np.clip(d1 / e, 0.0, 1.0)
@@ -165,7 +168,10 @@ def _closest_around(frames, around, points, nearest):
     faces = np.where(valid, cand, 0)
     ap = points[:, None, :] - frames.a[faces]
     d1, d2 = dot(frames.ab[faces], ap), dot(frames.ac[faces], ap)
-    sq = _squared_distances(dot(ap, ap), d1, d2, frames.e[faces], frames.f[faces], frames.g[faces])
+    with np.errstate(divide="ignore"):
+        inv = 1.0 / frames.det
+    sq = _squared_distances(dot(ap, ap), d1, d2, frames.e[faces], frames.f[faces], frames.g[faces],
+                            inv[faces])
     pick = np.argmin(np.where(valid & ~np.isnan(sq), sq, np.inf), axis=1)
     rows = np.arange(len(cand))
     face = faces[rows, pick]

@@ -32,8 +32,8 @@ def test_squared_distances_from_dot_products_match_an_independent_distance():
     p = rng.normal(size=(2000, 3)) * 2.0
     p[:200] = a[:200] + 0.3 * (b[:200] - a[:200]) + 0.3 * (c[:200] - a[:200])   # in the face
     ab, ac, ap = b - a, c - a, p - a
-    sq = _squared_distances(dot(ap, ap), dot(ab, ap), dot(ac, ap), dot(ab, ab), dot(ab, ac),
-                            dot(ac, ac))
+    e, f, g = dot(ab, ab), dot(ab, ac), dot(ac, ac)
+    sq = _squared_distances(dot(ap, ap), dot(ab, ap), dot(ac, ap), e, f, g, 1.0 / (e * g - f * f))
     np.testing.assert_allclose(sq, point_triangle_sq(p, a, b, c), rtol=1e-9, atol=1e-12)
 
 
