@@ -91,7 +91,7 @@ def _shrunk(T: np.ndarray, amount: float = 1e-6) -> np.ndarray:
     return T + amount * (T.mean(axis=1, keepdims=True) - T)
 
 
-def _pairs_intersect(V: np.ndarray, F: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+def pairs_intersect(V: np.ndarray, F: np.ndarray, pairs: np.ndarray) -> np.ndarray:
     """Exact verdict for each candidate pair, taking shared vertices into account."""
     Fi, Fj = F[pairs[:, 0]], F[pairs[:, 1]]
     eq = Fi[:, :, None] == Fj[:, None, :]
@@ -157,7 +157,7 @@ def self_intersections(V, F, max_pairs: int | None = None) -> np.ndarray:
     for pairs in candidate_chunks(V, F, np.flatnonzero(ok)):
         for s in range(0, len(pairs), _CHUNK):
             chunk = pairs[s:s + _CHUNK]
-            hit = chunk[_pairs_intersect(V, F, chunk)]
+            hit = chunk[pairs_intersect(V, F, chunk)]
             found.append(hit)
             total += len(hit)
             if max_pairs is not None and total >= max_pairs:

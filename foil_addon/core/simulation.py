@@ -15,6 +15,7 @@ import scipy.sparse as sp
 from . import budget, contact, forces, integrate
 from .cloud import Cloud, validate_points
 from .containment import Containment
+from .crossings import CLOSE_EDGES, close_face_pairs, crossing_guard
 from .folds import fold_guard
 from .levels import Level, plan_levels, resolve_params
 from .intersect import has_self_intersection
@@ -114,8 +115,9 @@ class FoilSimulation:
         free = ~self.fixed
         x_old = self.x.copy()
 
-        mean_edge = float(edge_lengths(self.x, lvl.topo.edges).mean())
-        rest = np.full(len(lvl.topo.edges), p.rest_length_ratio * mean_edge)
+        lengths = edge_lengths(self.x, lvl.topo.edges)
+        mean_edge = float(lengths.mean())
+        rest = _rest_lengths(lengths, p.rest_length_ratio)
         k_edge = self._edge_stiffness(rest)
         force = (forces.spring_forces(self.x, lvl.topo, rest, k_edge, p.tension_only)
                  + forces.pressure_forces(self.x, lvl.topo, lvl.pressure))
@@ -153,7 +155,7 @@ class FoilSimulation:
         fixed_before, taken_before = self.fixed.copy(), self.taken.copy()
         snapped = contact.snap(x, self.fixed, self.snapped_point, self.taken, obst.real_tree,
                                obst.real, obst.real_ids, p.snapping_tolerance, lvl.topo)
-        reverted, unsnapped = self._guard(x_old, x, fixed_before, taken_before)
+        reverted, unsnapped = self._guard(x_old, x, fixed_before, taken_before, mean_edge)
         snapped -= unsnapped
         if snapped:
             lvl.stiffness_matrix = None
@@ -208,22 +210,36 @@ class FoilSimulation:
         self._record(force=self.done or topology_changed)
         return self._info(displacement * self.cloud.scale, topology_changed)
 
-    def _guard(self, x_old, x, fixed_before, taken_before) -> tuple[np.ndarray, int]:
-        """The fold and enclosure guards on the step ``x_old -> x`` (in place), and the snaps they
-        took back undone. Returns the vertices put back and how many snaps were undone.
+    def _guard(self, x_old, x, fixed_before, taken_before, mean_edge) -> tuple[np.ndarray, int]:
+        """The fold, crossing and enclosure guards on the step ``x_old -> x`` (in place), and the
+        snaps they took back undone. Returns the vertices put back and how many snaps were undone.
 
-        Putting vertices back for one guard may upset the other, so they alternate, and the
+        Putting vertices back for one guard may upset another, so they alternate, and the
         enclosure guard always has the last word.
         """
-        faces, edge_faces = self.level.topo.faces, self.level.edge_faces
-        reverted = fold_guard(x_old, x, faces, edge_faces)
+        topo, edge_faces = self.level.topo, self.level.edge_faces
+        around, radius = self.level.around, CLOSE_EDGES * mean_edge
+        close = close_face_pairs(x, topo, around, radius)   # anew only after a crossing
+
+        def sheet_guards(moved):
+            """``moved``: the vertices put back since the last crossing test (None: all), the only
+            ones whose faces can have come to cross."""
+            nonlocal close
+            folded = fold_guard(x_old, x, topo.faces, edge_faces)
+            crossed = crossing_guard(x_old, x, topo, around, radius, close,
+                                     None if moved is None else moved | folded)
+            if crossed.any():
+                close = None
+            return folded | crossed
+
+        reverted = sheet_guards(None)
         changed = None
         for _ in range(GUARD_PASSES):
             contained = self.containment.guard(x_old, x, taken_before, changed)
             reverted |= contained
             if not contained.any():
                 break
-            changed = fold_guard(x_old, x, faces, edge_faces)
+            changed = sheet_guards(contained)
             if not changed.any():
                 break
             reverted |= changed
@@ -349,7 +365,7 @@ class FoilSimulation:
         np.minimum.at(nearest, lvl.topo.edges[:, 0], lengths)
         np.minimum.at(nearest, lvl.topo.edges[:, 1], lengths)
         min_angle = float(triangle_min_angles(self.x, lvl.topo.faces).min())
-        rest = np.full(len(lengths), self.resolved.rest_length_ratio * lengths.mean())
+        rest = _rest_lengths(lengths, self.resolved.rest_length_ratio)
         energy = (forces.spring_energy(self.x, lvl.topo, rest, self._edge_stiffness(rest),
                                        self.resolved.tension_only)
                   + lvl.pressure * enclosed_volume(self.x, lvl.topo.faces))
@@ -393,6 +409,13 @@ class FoilSimulation:
             radius_of_effectiveness=self.radius_of_effectiveness * self.cloud.scale,
             params=self.resolved.in_cloud_units(self.params, self.cloud.scale),
             snapped_point=self.snapped_point.copy(), unguarded=self.containment.lost.copy())
+
+
+def _rest_lengths(lengths: np.ndarray, ratio: float) -> np.ndarray:
+    """L_ij = ratio times the mean edge, or times the edge itself where it is shorter: like a
+    shrink film, the foil pulls wherever it is, also where it is already crumpled (no slack
+    springs, which let excess foil pile up into fins that no force removes)."""
+    return ratio * np.minimum(lengths, lengths.mean())
 
 
 def _clip_rows(d: np.ndarray, cap: float) -> np.ndarray:

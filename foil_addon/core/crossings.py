@@ -1,0 +1,66 @@
+"""Keep the foil's sheets from passing through each other, step by step.
+
+Self-collision pushes facing sheets apart, but where the foil crumples (a fin of two sheets pressed
+together in a concave corner, a web under an ear) they still cross between vertices. The exact
+test every few steps caught that only after the fact, and each retreat that followed halved the
+pressure for the rest of the level: rounder fillets and slower runs. So every step tests, exactly,
+the faces where the foil comes close to itself (vertices nearer than a mean edge that share no
+edge), and the corners of faces that cross are put back to where they were,
+as the fold guard does. The periodic full test stays as the safety net.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import parallel
+from .intersect import pairs_intersect
+from .mesh import Topology
+
+CLOSE_EDGES = 1.0   # vertices nearer than this many mean edges, not sharing an edge, are close
+ROUNDS = 3
+
+
+def close_face_pairs(x: np.ndarray, topo: Topology, around: np.ndarray,
+                     radius: float) -> np.ndarray:
+    """(k, 2) pairs of faces, one around each vertex of a pair nearer than ``radius`` that shares
+    no edge: the only places where a step can make sheets cross (boxes overlapping, deduplicated)."""
+    pairs = parallel.step_tree(x).query_pairs(radius, output_type="ndarray")
+    if len(pairs) == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    i, j = pairs[:, 0], pairs[:, 1]
+    apart = np.asarray(topo.adjacency[i, j]).ravel() == 0
+    a, b = around[i[apart]], around[j[apart]]                     # (q, d) each, -1 padded
+    fa = np.repeat(a, a.shape[1], axis=1).ravel()
+    fb = np.tile(b, (1, b.shape[1])).ravel()
+    keep = (fa >= 0) & (fb >= 0) & (fa != fb)
+    fa, fb = fa[keep], fb[keep]
+    m = np.int64(len(topo.faces))
+    key = np.unique(np.minimum(fa, fb).astype(np.int64) * m + np.maximum(fa, fb))
+    f, g = key // m, key % m
+    T = x[topo.faces]
+    lo, hi = T.min(axis=1), T.max(axis=1)
+    overlap = ((lo[f] <= hi[g]) & (lo[g] <= hi[f])).all(axis=1)
+    return np.stack([f[overlap], g[overlap]], axis=1)
+
+
+def crossing_guard(x_old: np.ndarray, x: np.ndarray, topo: Topology, around: np.ndarray,
+                   radius: float, close: np.ndarray | None = None,
+                   moved: np.ndarray | None = None) -> np.ndarray:
+    """Put back (in place) the corners of close faces that cross after the step ``x_old -> x``;
+    returns the (n,) reverted mask. ``close``: the close face pairs if already known (they are
+    found again after every put-back here); ``moved``: if given, only faces with a corner in this
+    (n,) mask can have come to cross since the last test."""
+    reverted = np.zeros(len(x), dtype=bool)
+    for _ in range(ROUNDS):
+        if close is None:
+            close = close_face_pairs(x, topo, around, radius)
+        pairs = close if moved is None else close[moved[topo.faces[close]].any(axis=(1, 2))]
+        crossing = pairs[pairs_intersect(x, topo.faces, pairs)] if len(pairs) else pairs
+        if len(crossing) == 0:
+            break
+        corners = np.unique(topo.faces[crossing.ravel()])
+        x[corners] = x_old[corners]
+        reverted[corners] = True
+        close, moved = None, reverted.copy()
+    return reverted
