@@ -20,6 +20,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import parallel
+from .distance import point_mesh_distance
 from .mesh import (Topology, edge_face_pairs, edge_lengths, face_edge_index, face_normals_areas,
                    row_table)
 
@@ -267,10 +268,28 @@ class Containment:
         longer guarded (the foil would otherwise freeze around it). One a hair outside is held
         where it is.
         """
-        self.depth = self._test(x, np.arange(len(self.points))).depth   # sets self.nearest too
+        depth = self._test(x, np.arange(len(self.points))).depth   # sets self.nearest too
+        out = np.flatnonzero(depth < -LOST_ALLOWANCES * self.allowance)
+        if len(out):
+            depth[out] = self._recheck(x, out).depth
+        self.depth = depth
         self.stamp = self._near(self.travel, np.min)[self.nearest]
         self.sweep_stamp[:] = self.sweep
         self.lost = self.depth < -LOST_ALLOWANCES * self.allowance
+
+    def _recheck(self, x, ids):
+        """``_test`` started from the closest face over the whole foil (exact), for points the
+        local search found clearly outside: where two sheets of foil are within an edge the
+        nearest vertex can lie on the other sheet, and the faces around it give the wrong side
+        (a point 5e-5 from the foil was once read as 1.6e-3 outside, and lost)."""
+        p, faces = self.points[ids], self.level[0].faces
+        _, face = point_mesh_distance(x, faces, p, return_face=True)
+        corners = faces[face]
+        gaps = np.linalg.norm(x[corners] - p[:, None, :], axis=2)
+        start = corners[np.arange(len(ids)), np.argmin(gaps, axis=1)]
+        found = signed_depths(x, *self.level, p, start)
+        self.nearest[ids] = start
+        return found
 
     def _test(self, x, ids):
         """Signed depths of points ``ids`` and their closest faces; updates their nearest vertex.

@@ -17,6 +17,14 @@ def _stretch(length: np.ndarray, rest: np.ndarray, tension_only: bool) -> np.nda
     return np.maximum(stretch, 0.0) if tension_only else stretch
 
 
+def rest_lengths(lengths: np.ndarray, ratio: float, film: bool) -> np.ndarray:
+    """L_ij = ratio times the mean edge (the paper's springs), and with ``film`` times the edge
+    itself where it is shorter: like a shrink film, the foil then pulls wherever it is, also where
+    it is already crumpled (slack springs let excess foil pile up into fins no force removes)."""
+    mean = lengths.mean()
+    return ratio * (np.minimum(lengths, mean) if film else np.full(len(lengths), mean))
+
+
 def spring_forces(x: np.ndarray, topo: Topology, rest: np.ndarray, k_edge: np.ndarray,
                   tension_only: bool = False) -> np.ndarray:
     """Hooke springs: k_ij (|d| - L_ij) / L_ij along d = v_j - v_i, summed per vertex.

@@ -37,11 +37,13 @@ class FoilParams:
     mass: float = 1.0
     """Mass m of each foil vertex."""
     rest_length_ratio: float = 0.8
-    """Spring rest length L_ij as a fraction of the foil's current mean edge length. Below 1 the
-    springs are in tension, which keeps triangles even and the membrane taut between supports."""
+    """Spring rest length L_ij as a fraction of the foil's current mean edge length (with
+    ``tension_only``, of the edge's own length where that is shorter). Below 1 the springs are in
+    tension, which keeps triangles even and the membrane taut between supports."""
     tension_only: bool = True
-    """Springs pull but do not push back when shorter than their rest length: a thin foil wrinkles
-    rather than carrying compression (our addition). False: the paper's two-way Hooke springs."""
+    """The foil is a shrink film (our addition): springs pull but never push back, and an edge
+    shorter than the mean rests at ``rest_length_ratio`` of its own length, so crumpled foil keeps
+    pulling instead of going slack. False: the paper's two-way Hooke springs, L_ij from the mean."""
     damping: float | None = None
     """Damping c of -c v. None: critical damping 2 sqrt(k m) of the stiffest spring, capped so c dt <= 1."""
     time_step: float | None = None

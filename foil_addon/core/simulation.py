@@ -117,7 +117,7 @@ class FoilSimulation:
 
         lengths = edge_lengths(self.x, lvl.topo.edges)
         mean_edge = float(lengths.mean())
-        rest = _rest_lengths(lengths, p.rest_length_ratio)
+        rest = forces.rest_lengths(lengths, p.rest_length_ratio, p.tension_only)
         k_edge = self._edge_stiffness(rest)
         force = (forces.spring_forces(self.x, lvl.topo, rest, k_edge, p.tension_only)
                  + forces.pressure_forces(self.x, lvl.topo, lvl.pressure))
@@ -365,7 +365,8 @@ class FoilSimulation:
         np.minimum.at(nearest, lvl.topo.edges[:, 0], lengths)
         np.minimum.at(nearest, lvl.topo.edges[:, 1], lengths)
         min_angle = float(triangle_min_angles(self.x, lvl.topo.faces).min())
-        rest = _rest_lengths(lengths, self.resolved.rest_length_ratio)
+        rest = forces.rest_lengths(lengths, self.resolved.rest_length_ratio,
+                                   self.resolved.tension_only)
         energy = (forces.spring_energy(self.x, lvl.topo, rest, self._edge_stiffness(rest),
                                        self.resolved.tension_only)
                   + lvl.pressure * enclosed_volume(self.x, lvl.topo.faces))
@@ -409,13 +410,6 @@ class FoilSimulation:
             radius_of_effectiveness=self.radius_of_effectiveness * self.cloud.scale,
             params=self.resolved.in_cloud_units(self.params, self.cloud.scale),
             snapped_point=self.snapped_point.copy(), unguarded=self.containment.lost.copy())
-
-
-def _rest_lengths(lengths: np.ndarray, ratio: float) -> np.ndarray:
-    """L_ij = ratio times the mean edge, or times the edge itself where it is shorter: like a
-    shrink film, the foil pulls wherever it is, also where it is already crumpled (no slack
-    springs, which let excess foil pile up into fins that no force removes)."""
-    return ratio * np.minimum(lengths, lengths.mean())
 
 
 def _clip_rows(d: np.ndarray, cap: float) -> np.ndarray:

@@ -78,6 +78,29 @@ def test_guard_keeps_points_inside_and_lets_the_rest_move():
     np.testing.assert_allclose(moved[lower], shrunk[lower])
 
 
+def test_a_point_misread_as_far_outside_is_checked_against_the_whole_foil(monkeypatch):
+    """Where two sheets are within an edge the local search can start on the wrong sheet; the
+    survey checks a point it reads as clearly outside from the closest face over the whole foil,
+    and loses only points that really are outside."""
+    x, topo, around = _sphere()
+    rng = np.random.default_rng(2)
+    dirs = rng.normal(size=(200, 3))
+    points = dirs / np.linalg.norm(dirs, axis=1)[:, None] * 0.97
+    points[:5] = x[:5] * 1.2                                       # five really outside
+    guard = Containment(points, allowance=1e-6)
+    real_test = Containment._test
+
+    def misread(self, xx, ids):                                     # every point "far outside"
+        found = real_test(self, xx, ids)
+        return found._replace(depth=np.full(len(ids), -1.0))
+
+    monkeypatch.setattr(Containment, "_test", misread)
+    guard.enter_level(topo, around, x)
+    assert np.array_equal(np.flatnonzero(guard.lost), np.arange(5))
+    inside = winding_numbers_exact(x, topo.faces, points) > 0.5
+    assert np.array_equal(guard.depth > 0, inside)
+
+
 @pytest.mark.parametrize("seed", range(12))
 def test_no_point_ends_outside_after_a_rough_step(seed):
     """Random inward and sideways moves of a few edges, points just under the foil: the guard

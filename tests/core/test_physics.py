@@ -167,3 +167,15 @@ def test_midpoint_subdivision_operator_reproduces_the_refined_mesh():
     np.testing.assert_allclose(fine[len(x):], 0.5 * (x[edges[:, 0]] + x[edges[:, 1]]))
     assert enclosed_volume(fine, faces) == pytest.approx(enclosed_volume(x, topo.faces))
 
+
+
+def test_shrink_film_rest_lengths_keep_every_edge_pulling():
+    """With ``film`` no edge is ever slack: short edges rest at the ratio of their own length."""
+    lengths = np.array([0.2, 0.5, 1.0, 2.0])
+    paper = forces.rest_lengths(lengths, 0.8, film=False)
+    film = forces.rest_lengths(lengths, 0.8, film=True)
+    assert np.allclose(paper, 0.8 * lengths.mean())
+    assert (lengths[:2] < paper[:2]).all()                 # the paper's short springs go slack
+    assert (film < lengths).all()                          # the film's never do
+    assert np.allclose(film[:2], 0.8 * lengths[:2])
+    assert np.allclose(film[2:], paper[2:])                # longer edges are unchanged
