@@ -21,10 +21,12 @@ CLOSE_EDGES = 1.0   # vertices nearer than this many mean edges, not sharing an 
 ROUNDS = 3
 
 
-def close_face_pairs(x: np.ndarray, topo: Topology, around: np.ndarray,
-                     radius: float) -> np.ndarray:
+def close_face_pairs(x: np.ndarray, topo: Topology, around: np.ndarray, radius: float,
+                     x_old: np.ndarray | None = None) -> np.ndarray:
     """(k, 2) pairs of faces, one around each vertex of a pair nearer than ``radius`` that shares
-    no edge: the only places where a step can make sheets cross (boxes overlapping, deduplicated)."""
+    no edge: the only places where a step can make sheets cross (deduplicated, boxes overlapping;
+    with ``x_old`` the boxes swept from there to ``x``, which hold any mix of the two that
+    putting vertices back can make)."""
     pairs = parallel.step_tree(x).query_pairs(radius, output_type="ndarray")
     if len(pairs) == 0:
         return np.zeros((0, 2), dtype=np.int64)
@@ -38,8 +40,10 @@ def close_face_pairs(x: np.ndarray, topo: Topology, around: np.ndarray,
     m = np.int64(len(topo.faces))
     key = np.unique(np.minimum(fa, fb).astype(np.int64) * m + np.maximum(fa, fb))
     f, g = key // m, key % m
-    T = x[topo.faces]
-    lo, hi = T.min(axis=1), T.max(axis=1)
+    corners = [x[topo.faces[:, k]] for k in range(3)]
+    if x_old is not None:
+        corners += [x_old[topo.faces[:, k]] for k in range(3)]
+    lo, hi = np.minimum.reduce(corners), np.maximum.reduce(corners)
     overlap = ((lo[f] <= hi[g]) & (lo[g] <= hi[f])).all(axis=1)
     return np.stack([f[overlap], g[overlap]], axis=1)
 
@@ -48,13 +52,13 @@ def crossing_guard(x_old: np.ndarray, x: np.ndarray, topo: Topology, around: np.
                    radius: float, close: np.ndarray | None = None,
                    moved: np.ndarray | None = None) -> np.ndarray:
     """Put back (in place) the corners of close faces that cross after the step ``x_old -> x``;
-    returns the (n,) reverted mask. ``close``: the close face pairs if already known (they are
-    found again after every put-back here); ``moved``: if given, only faces with a corner in this
-    (n,) mask can have come to cross since the last test."""
+    returns the (n,) reverted mask. ``close``: the close face pairs if already known for this
+    step (put-backs only move vertices back along it, so they stay the candidates); ``moved``: if
+    given, only faces with a corner in this (n,) mask can have come to cross since the last test."""
     reverted = np.zeros(len(x), dtype=bool)
+    if close is None:
+        close = close_face_pairs(x, topo, around, radius, x_old)
     for _ in range(ROUNDS):
-        if close is None:
-            close = close_face_pairs(x, topo, around, radius)
         pairs = close if moved is None else close[moved[topo.faces[close]].any(axis=(1, 2))]
         crossing = pairs[pairs_intersect(x, topo.faces, pairs)] if len(pairs) else pairs
         if len(crossing) == 0:
@@ -62,5 +66,5 @@ def crossing_guard(x_old: np.ndarray, x: np.ndarray, topo: Topology, around: np.
         corners = np.unique(topo.faces[crossing.ravel()])
         x[corners] = x_old[corners]
         reverted[corners] = True
-        close, moved = None, reverted.copy()
+        moved = reverted.copy()
     return reverted

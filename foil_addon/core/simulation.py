@@ -219,17 +219,14 @@ class FoilSimulation:
         """
         topo, edge_faces = self.level.topo, self.level.edge_faces
         around, radius = self.level.around, CLOSE_EDGES * mean_edge
-        close = close_face_pairs(x, topo, around, radius)   # anew only after a crossing
+        close = close_face_pairs(x, topo, around, radius, x_old)   # once per step
 
         def sheet_guards(moved):
             """``moved``: the vertices put back since the last crossing test (None: all), the only
             ones whose faces can have come to cross."""
-            nonlocal close
             folded = fold_guard(x_old, x, topo.faces, edge_faces)
             crossed = crossing_guard(x_old, x, topo, around, radius, close,
                                      None if moved is None else moved | folded)
-            if crossed.any():
-                close = None
             return folded | crossed
 
         reverted = sheet_guards(None)

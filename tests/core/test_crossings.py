@@ -38,16 +38,16 @@ def _dent(x, first_b, depth, h=1.0, n=6):
 
 
 def test_a_sheet_dented_through_another_is_put_back():
-    x_old, topo, first_b = _two_sheets(0.4)
+    x_old, topo, first_b = _two_sheets(0.1)
     x = x_old.copy()
-    middle = _dent(x, first_b, 0.8)                        # the dent dives through the lower sheet
+    middle = _dent(x, first_b, 0.25)                       # a quarter edge: through the lower sheet
     assert len(self_intersections(x, topo.faces)) > 0
     reverted = crossing_guard(x_old, x, topo, vertex_faces(topo),
                               float(edge_lengths(x, topo.edges).mean()))
     assert len(self_intersections(x, topo.faces)) == 0
     assert reverted.any()
     assert np.array_equal(x[reverted], x_old[reverted])
-    assert np.array_equal(x[~reverted], (x_old + 0.0)[~reverted] - [0, 0, 0.8] * middle[~reverted, None])
+    assert np.array_equal(x[~reverted], x_old[~reverted] - [0, 0, 0.25] * middle[~reverted, None])
 
 
 def test_a_step_that_keeps_the_sheets_apart_is_left_alone():
