@@ -4,9 +4,9 @@ Self-collision pushes facing sheets apart, but where the foil crumples (a fin of
 together in a concave corner, a web under an ear) they still cross between vertices. The exact
 test every few steps caught that only after the fact, and each retreat that followed halved the
 pressure for the rest of the level: rounder fillets and slower runs. So every step tests, exactly,
-the faces where the foil comes close to itself (vertices nearer than a mean edge that share no
-edge), and the corners of faces that cross are put back to where they were,
-as the fold guard does. The periodic full test stays as the safety net.
+the faces where the foil comes close to itself (around vertices nearer than a mean edge that share
+no edge, found once per step), and the corners of faces that cross are put back to where they
+were, as the fold guard does. The periodic full test stays as the safety net.
 """
 
 from __future__ import annotations
