@@ -217,3 +217,16 @@ def test_a_foil_that_settles_through_itself_retreats_and_settles_again():
     assert failed, "the run reached a settle check at the finest level"
     assert sim.converged and sim.iteration > failed[0], sim.message
     assert sim._retreats == 1
+
+
+def test_the_step_cap_decays_only_late_on_the_finest_level():
+    """Coarse levels never settle by decay; the finest one does after SETTLE_AFTER iterations."""
+    from foil_addon.core.simulation import SETTLE_AFTER, SETTLE_DECAY
+    sim = FoilSimulation(clouds.sphere(600, seed=3).points, FoilParams())
+    assert sim.plan.subdivisions > 0
+    sim.iteration = sim._level_start + SETTLE_AFTER + 10
+    assert sim._settling() == 1.0, "a coarse level decayed"
+    sim.level_index = sim.plan.subdivisions
+    assert sim._settling() == pytest.approx(SETTLE_DECAY ** 10)
+    sim.iteration = sim._level_start + SETTLE_AFTER
+    assert sim._settling() == 1.0
