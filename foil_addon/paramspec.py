@@ -26,6 +26,7 @@ UI: dict[str, dict] = {
     "target_vertices": dict(unit="vertices", min=12, max=4_000_000, soft_max=500_000, manual=20_000),
     "margin": dict(unit="fraction of the cloud radius", min=1e-3, max=10.0, soft_max=1.0),
     "pressure": dict(unit="dimensionless", min=1e-6, soft_max=10.0),
+    "attraction": dict(unit="dimensionless, 0 = the paper's uniform pressure", min=0.0, soft_max=10.0),
     "stiffness": dict(unit="dimensionless", min=1e-6, soft_max=10.0),
     "mass": dict(unit="dimensionless", min=1e-6, soft_max=10.0),
     "rest_length_ratio": dict(unit="fraction of the mean edge length", min=1e-3, max=1.5),

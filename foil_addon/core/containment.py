@@ -9,8 +9,10 @@ The state before the step enclosed the point, so this always terminates with eve
 
 Inside or outside comes from the signed distance to the closest feature of the faces around the
 point's nearest foil vertex, signed with that feature's angle-weighted pseudo-normal (Baerentzen
-and Aanaes 2005), exact for a closed manifold mesh when the closest face is among those. Points
-deeper than the foil has moved since their last test cannot have left and are not tested again.
+and Aanaes 2005), exact for a closed manifold mesh when the closest face is among those. Where
+another sheet of foil is about as near (a vertex hardly farther that is not a neighbour), the faces
+around it are searched too. Points deeper than the foil has moved since their last test cannot
+have left and are not tested again.
 """
 
 from __future__ import annotations
@@ -30,6 +32,8 @@ LOST_ALLOWANCES = 10 # a survey gives up on points farther outside than this man
 WALK_STEPS = 3      # moves of a point's candidate faces towards a closer rim feature
 DEEP_EDGES = 2.0    # deeper than this many foil edges, any part of the foil may reach a point
 GIVE_UP = 3         # whole steps undone in a row before the points to blame are let go
+SHEET_CANDIDATES = 6   # nearest foil vertices looked at for a second sheet near a point
+SHEET_SLACK = 0.5      # foil edges: how much farther than the nearest a second sheet's vertex may be
 
 
 def dot(u, v):
@@ -243,6 +247,7 @@ class Containment:
         self.sweep = 0.0                    # sum over steps of the largest vertex displacement
         self.sweep_stamp = np.zeros(n)      # sweep at each point's last test
         self.deep = np.inf                  # depth beyond which the sweep also calls a test
+        self.edge = 0.0                     # the level's mean foil edge at its start
         self.undone = False                 # the last guard had to undo its whole step
         self.undone_streak = 0
 
@@ -254,7 +259,8 @@ class Containment:
         self.level = (topo, around, face_edges, edge_face_pairs(face_edges, len(topo.edges)))
         self.ring = neighbour_table(topo)
         self.travel = np.zeros(topo.n_vertices)
-        self.deep = DEEP_EDGES * float(edge_lengths(x, topo.edges).mean())
+        self.edge = float(edge_lengths(x, topo.edges).mean())
+        self.deep = DEEP_EDGES * self.edge
         self.survey(x)
 
     def _near(self, values: np.ndarray, reduce) -> np.ndarray:
@@ -299,10 +305,36 @@ class Containment:
         and a point judged there can leave unseen.
         """
         p = self.points[ids]
-        _, v = parallel.step_tree(x).query(p, k=1, workers=parallel.workers(len(p)))
-        found = signed_depths(x, *self.level, p, v)
+        k = min(SHEET_CANDIDATES, len(x))
+        gap, near = parallel.step_tree(x).query(p, k=k, workers=parallel.workers(len(p)))
+        v = near[:, 0]
+        rows, second = self._second_sheet(v, gap, near)
+        found = signed_depths(x, *self.level, np.concatenate([p, p[rows]]),
+                              np.concatenate([v, second]))
+        depth, face = found.depth[:len(ids)], found.face[:len(ids)]
+        closer = np.abs(found.depth[len(ids):]) < np.abs(depth[rows])
+        take = rows[closer]
+        depth[take] = found.depth[len(ids):][closer]
+        face[take] = found.face[len(ids):][closer]
+        v[take] = second[closer]
         self.nearest[ids] = v
-        return found
+        return Depths(depth, face)
+
+    def _second_sheet(self, v, gap, near):
+        """Points whose nearest vertices include one of another sheet, and that vertex.
+
+        Where two sheets of foil are within an edge, the nearest vertex can lie on the sheet the
+        point is not closest to, and the faces around it give the wrong side (a 2k Suzanne lost a
+        point so once the foil was pressed harder onto the cloud). A vertex among the nearest that
+        is neither ``v`` nor its neighbour, and hardly farther, marks the other sheet.
+        """
+        if gap.ndim == 1:
+            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        others = near[:, 1:]
+        apart = (self.ring[v][:, None, :] != others[:, :, None]).all(axis=2)
+        candidate = apart & (gap[:, 1:] <= gap[:, :1] + SHEET_SLACK * self.edge)
+        rows = np.flatnonzero(candidate.any(axis=1))
+        return rows, others[rows, np.argmax(candidate[rows], axis=1)]
 
     def guard(self, x_old: np.ndarray, x: np.ndarray, skip: np.ndarray,
               changed: np.ndarray | None = None) -> np.ndarray:

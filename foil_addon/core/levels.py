@@ -43,6 +43,7 @@ class Resolved:
     """FoilParams with every derived value filled in, unit frame."""
 
     pressure: float
+    attraction: float
     stiffness: float
     mass: float
     rest_length_ratio: float
@@ -69,7 +70,7 @@ class Resolved:
 def resolve_params(p: FoilParams, cloud: Cloud) -> Resolved:
     d, s = cloud.spacing, cloud.scale
     return Resolved(
-        pressure=p.pressure, stiffness=p.stiffness, mass=p.mass,
+        pressure=p.pressure, attraction=p.attraction, stiffness=p.stiffness, mass=p.mass,
         rest_length_ratio=p.rest_length_ratio, tension_only=p.tension_only, integrator=p.integrator,
         damping=p.damping, time_step=p.time_step,
         snapping_tolerance=p.snapping_tolerance / s if p.snapping_tolerance else 0.5 * d,

@@ -32,6 +32,11 @@ class FoilParams:
     # -- Physics (Section 2.1-2.2) ----------------------------------------------------------------
     pressure: float = 1.0
     """Uniform contractive pressure p; face force p * n_f * A_f / 3 per vertex (dimensionless)."""
+    attraction: float = 3.0
+    """Pressure that draws far-off foil in (our addition): at a vertex two foil edges or more from
+    the nearest point or string the pressure is (1 + attraction) p, times the cosine between the
+    inward normal and the direction to that point; from one edge to two it ramps up. Webs and fins
+    that a uniform pressure leaves over gaps are drawn onto the cloud. 0: the paper's pressure."""
     stiffness: float = 1.0
     """Base spring stiffness k of k (|d| - L) / L (dimensionless, relative to the pressure)."""
     mass: float = 1.0
@@ -121,11 +126,10 @@ def validate(p: FoilParams) -> None:
     for name in ("damping", "time_step", "snapping_tolerance", "contact_thickness", "epsilon",
                  "support_radius"):
         _positive(p, name, optional=True)
-    _check(
-        isinstance(p.distance_factor_strength, (int, float)) and isfinite(p.distance_factor_strength)
-        and p.distance_factor_strength >= 0,
-        f"FoilParams.distance_factor_strength must be >= 0, got {p.distance_factor_strength!r}.",
-    )
+    for name in ("distance_factor_strength", "attraction"):
+        value = getattr(p, name)
+        _check(isinstance(value, (int, float)) and not isinstance(value, bool) and isfinite(value)
+               and value >= 0, f"FoilParams.{name} must be a number >= 0, got {value!r}.")
     _check(
         isinstance(p.margin, (int, float)) and isfinite(p.margin) and 0 < p.margin <= 10,
         f"FoilParams.margin must be in (0, 10], got {p.margin!r}.",

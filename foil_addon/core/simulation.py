@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from . import budget, contact, forces, integrate
+from . import attraction, budget, contact, forces, integrate
 from .cloud import Cloud, validate_points
 from .containment import Containment
 from .crossings import CLOSE_EDGES, close_face_pairs, crossing_guard
@@ -120,8 +120,12 @@ class FoilSimulation:
         mean_edge = float(lengths.mean())
         rest = forces.rest_lengths(lengths, p.rest_length_ratio, p.tension_only)
         k_edge = self._edge_stiffness(rest)
-        force = (forces.spring_forces(self.x, lvl.topo, rest, k_edge, p.tension_only)
-                 + forces.pressure_forces(self.x, lvl.topo, lvl.pressure))
+        pressure = forces.pressure_forces(self.x, lvl.topo, lvl.pressure)
+        if p.attraction > 0:
+            pressure *= attraction.pressure_factor(
+                self.x, vertex_normals(self.x, lvl.topo), free, lvl.obstacles.tree,
+                lvl.obstacles.points, mean_edge, p.attraction)[:, None]
+        force = forces.spring_forces(self.x, lvl.topo, rest, k_edge, p.tension_only) + pressure
         if p.integrator == "euler":
             v = integrate.explicit_euler(self.v, force, free, p.mass, lvl.damping, lvl.dt)
         else:

@@ -141,9 +141,9 @@ def test_every_level_starts_from_depths_measured_on_it():
         if info.topology_changed:
             levels_seen += 1
             c = sim.containment
-            _, nearest = cKDTree(sim.x).query(sim.cloud.points)
-            fresh = signed_depths(sim.x, *c.level, sim.cloud.points, nearest).depth
-            np.testing.assert_allclose(c.depth, fresh, atol=1e-12)
+            fresh = Containment(sim.cloud.points, c.allowance)
+            fresh.enter_level(c.level[0], c.level[1], sim.x)
+            np.testing.assert_allclose(c.depth, fresh.depth, atol=1e-12)
     assert levels_seen >= 1
 
 
@@ -175,3 +175,26 @@ def test_a_deep_point_is_tested_when_a_far_sheet_sweeps_over_it():
     assert winding_numbers_exact(moved, topo.faces, centre)[0] < 0.5
     guard.guard(x, moved, np.zeros(1, dtype=bool))
     assert winding_numbers_exact(moved, topo.faces, centre)[0] > 0.5
+
+
+def test_a_point_over_one_sheet_of_a_pillow_is_judged_by_that_sheet():
+    """A sphere flattened into a pillow: its two sheets are closer than an edge, and the nearest
+    vertex to a point just outside the top sheet often lies on the bottom one, whose faces read
+    the point as inside. The test also searches the faces around the other sheet's vertex."""
+    x, topo, around = _sphere(400)
+    x = x * np.array([1.0, 1.0, 0.02])
+    rng = np.random.default_rng(5)
+    top = np.flatnonzero(np.cross(x[topo.faces[:, 1]] - x[topo.faces[:, 0]],
+                                  x[topo.faces[:, 2]] - x[topo.faces[:, 0]])[:, 2] > 0)
+    top = top[np.linalg.norm(x[topo.faces[top]].mean(axis=1)[:, :2], axis=1) < 0.7]
+    w = rng.dirichlet(np.ones(3), size=len(top))
+    on_top = np.einsum("ij,ijk->ik", w, x[topo.faces[top]])
+    points = np.vstack([on_top + [0, 0, 2e-3], on_top - [0, 0, 2e-3]])   # just out, just in
+    outside = np.arange(len(points)) < len(top)
+    assert np.array_equal(winding_numbers_exact(x, topo.faces, points) < 0.5, outside)
+    guard = Containment(points, allowance=1e-9)
+    guard.enter_level(topo, around, x)
+    nearest_only = signed_depths(x, *guard.level, points, cKDTree(x).query(points)[1]).depth
+    assert (nearest_only[outside] > 0).any()     # the nearest vertex alone misreads some
+    depth = guard._test(x, np.arange(len(points))).depth
+    assert np.array_equal(depth < 0, outside)
