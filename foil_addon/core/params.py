@@ -31,7 +31,8 @@ class FoilParams:
 
     # -- Physics (Section 2.1-2.2) ----------------------------------------------------------------
     pressure: float = 1.0
-    """Uniform contractive pressure p; face force p * n_f * A_f / 3 per vertex (dimensionless)."""
+    """Contractive pressure p; face force p * n_f * A_f / 3 per vertex (dimensionless). Uniform
+    where the foil rests on the cloud; ``attraction`` raises it where the foil is far off."""
     attraction: float = 3.0
     """Pressure that draws far-off foil in (our addition): at a vertex two foil edges or more from
     the nearest point or string the pressure is (1 + attraction) p, times the cosine between the

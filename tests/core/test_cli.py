@@ -38,7 +38,7 @@ def test_help_text_comes_from_the_field_docstrings(capsys):
     assert info.value.code == 0
     out = capsys.readouterr().out
     assert "--snapping-tolerance" in out and "--integrator {euler,semi-implicit}" in out
-    assert "Uniform contractive pressure" in " ".join(out.split())
+    assert "Contractive pressure p" in " ".join(out.split())
 
 
 def test_bad_inputs_exit_2_with_one_error_line(tmp_path, capsys):
