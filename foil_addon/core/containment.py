@@ -302,7 +302,8 @@ class Containment:
 
         The nearest vertex comes from a k-d tree every time: a walk along the mesh from the last
         one is cheaper but stops on the wrong sheet where two sheets of foil are within an edge,
-        and a point judged there can leave unseen.
+        and a point judged there can leave unseen. For the same reason a second sheet's faces are
+        searched too where one is about as near (``_second_sheet``); the closer feature decides.
         """
         p = self.points[ids]
         k = min(SHEET_CANDIDATES, len(x))
@@ -324,9 +325,10 @@ class Containment:
         """Points whose nearest vertices include one of another sheet, and that vertex.
 
         Where two sheets of foil are within an edge, the nearest vertex can lie on the sheet the
-        point is not closest to, and the faces around it give the wrong side (a 2k Suzanne lost a
-        point so once the foil was pressed harder onto the cloud). A vertex among the nearest that
-        is neither ``v`` nor its neighbour, and hardly farther, marks the other sheet.
+        point is not closest to, and the faces around it give the wrong side (the 2k Suzanne lost a
+        point that way once ``attraction`` pressed the foil harder onto the cloud). A vertex among
+        the nearest that is neither ``v`` nor its neighbour, and hardly farther, marks the other
+        sheet.
         """
         if gap.ndim == 1:
             return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)

@@ -369,6 +369,7 @@ class FoilSimulation:
         min_angle = float(triangle_min_angles(self.x, lvl.topo.faces).min())
         rest = forces.rest_lengths(lengths, self.resolved.rest_length_ratio,
                                    self.resolved.tension_only)
+        # The paper's energy (springs and uniform pressure work); the attraction has no potential.
         energy = (forces.spring_energy(self.x, lvl.topo, rest, self._edge_stiffness(rest),
                                        self.resolved.tension_only)
                   + lvl.pressure * enclosed_volume(self.x, lvl.topo.faces))
