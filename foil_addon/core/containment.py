@@ -32,7 +32,7 @@ LOST_ALLOWANCES = 10 # a survey gives up on points farther outside than this man
 WALK_STEPS = 3      # moves of a point's candidate faces towards a closer rim feature
 DEEP_EDGES = 2.0    # deeper than this many foil edges, any part of the foil may reach a point
 GIVE_UP = 3         # whole steps undone in a row before the points to blame are let go
-SHEET_CANDIDATES = 6   # nearest foil vertices looked at for a second sheet near a point
+SHEET_CANDIDATES = 6   # nearest foil vertices looked at for a second sheet (a foil has >= 12)
 SHEET_SLACK = 0.5      # foil edges: how much farther than the nearest a second sheet's vertex may be
 
 
@@ -306,17 +306,17 @@ class Containment:
         searched too where one is about as near (``_second_sheet``); the closer feature decides.
         """
         p = self.points[ids]
-        k = min(SHEET_CANDIDATES, len(x))
-        gap, near = parallel.step_tree(x).query(p, k=k, workers=parallel.workers(len(p)))
+        gap, near = parallel.step_tree(x).query(p, k=SHEET_CANDIDATES,
+                                                workers=parallel.workers(len(p)))
         v = near[:, 0]
         rows, second = self._second_sheet(v, gap, near)
         found = signed_depths(x, *self.level, np.concatenate([p, p[rows]]),
-                              np.concatenate([v, second]))
-        depth, face = found.depth[:len(ids)], found.face[:len(ids)]
-        closer = np.abs(found.depth[len(ids):]) < np.abs(depth[rows])
+                              np.concatenate([v, second]))    # one pass for both sheets
+        n = len(ids)
+        depth, face = found.depth[:n], found.face[:n]
+        closer = np.abs(found.depth[n:]) < np.abs(depth[rows])
         take = rows[closer]
-        depth[take] = found.depth[len(ids):][closer]
-        face[take] = found.face[len(ids):][closer]
+        depth[take], face[take] = found.depth[n:][closer], found.face[n:][closer]
         v[take] = second[closer]
         self.nearest[ids] = v
         return Depths(depth, face)
@@ -330,8 +330,6 @@ class Containment:
         the nearest that is neither ``v`` nor its neighbour, and hardly farther, marks the other
         sheet.
         """
-        if gap.ndim == 1:
-            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
         others = near[:, 1:]
         apart = (self.ring[v][:, None, :] != others[:, :, None]).all(axis=2)
         candidate = apart & (gap[:, 1:] <= gap[:, :1] + SHEET_SLACK * self.edge)
