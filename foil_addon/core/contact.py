@@ -21,6 +21,7 @@ from .containment import FaceFrames, dot
 from .mesh import Topology, face_normals_areas, row_table
 
 SUPPORT_NEIGHBOURS = 16
+SAME_SHEET_COS = 0.5   # colliding vertices whose normals agree this well lie on one sheet
 
 
 def support_contact(x: np.ndarray, normals: np.ndarray, free: np.ndarray, tree: cKDTree,
@@ -54,33 +55,54 @@ def support_contact(x: np.ndarray, normals: np.ndarray, free: np.ndarray, tree: 
 
 def self_collision(x: np.ndarray, normals: np.ndarray, free: np.ndarray, topo: Topology,
                    gap: float) -> np.ndarray:
-    """(n, 3) outward displacement keeping collapsing sheets of the foil ``gap`` apart.
+    """(n, 3) displacement keeping the foil's non-adjacent vertices ``gap`` apart.
 
     A pair of non-adjacent vertices closer than ``gap`` collides when each lies behind the other's
-    tangent plane: two sheets closing in from the inside, as a foil flattening onto a plate does.
-    Each free vertex of such a pair moves out along its own normal by its share of the overlap.
-    Sheets that face each other with their outsides (the two walls of a dent) are left alone:
-    pressure already pulls them apart.
+    tangent plane. Where their normals point apart, these are two sheets closing in from the
+    inside, as a foil flattening onto a plate does: each free vertex moves out along its own normal
+    by its share of the overlap. Where the normals agree (cosine above SAME_SHEET_COS), the pair is
+    one sheet crowding on a convex part (there any two close vertices pass the test): they move
+    apart within their tangent planes instead. Pushed out along the normals, crowded vertices were
+    lifted off the cloud, which propped webs over gaps. Sheets that face each other with their
+    outsides (the two walls of a dent) are left alone: pressure already pulls them apart.
     """
-    pairs = parallel.step_tree(x).query_pairs(gap, output_type="ndarray")
     shift = np.zeros_like(x)
+    pairs = parallel.step_tree(x).query_pairs(gap, output_type="ndarray")
     if len(pairs) == 0:
         return shift
     i, j = pairs[:, 0], pairs[:, 1]
     d = x[j] - x[i]
-    behind = (np.einsum("ij,ij->i", normals[i], d) < 0) & (np.einsum("ij,ij->i", normals[j], d) > 0)
+    behind = (dot(normals[i], d) < 0) & (dot(normals[j], d) > 0)
     adjacent = np.asarray(topo.adjacency[i, j]).ravel() > 0
     keep = behind & ~adjacent & (free[i] | free[j])
-    if not keep.any():
+    i, j, d = i[keep], j[keep], d[keep]
+    if len(i) == 0:
         return shift
-    i, j = i[keep], j[keep]
-    overlap = gap - np.linalg.norm(x[i] - x[j], axis=1)
+    length = np.linalg.norm(d, axis=1)
+    same = dot(normals[i], normals[j]) > SAME_SHEET_COS
     wi, wj = free[i].astype(float), free[j].astype(float)
-    share = overlap / np.maximum(wi + wj, 1.0)
-    n = len(x)
-    amount = np.bincount(i, wi * share, minlength=n) + np.bincount(j, wj * share, minlength=n)
+    share = (gap - length) / np.maximum(wi + wj, 1.0)
+    # Facing sheets: out along each vertex's own normal.
+    f = ~same
+    shift += _pair_mean(len(x), i[f], j[f], wi[f], wj[f], share[f][:, None] * normals[i[f]],
+                        share[f][:, None] * normals[j[f]])
+    # One sheet crowding: apart along the line between them, then into the tangent plane.
+    unit = d[same] / np.maximum(length[same], 1e-300)[:, None]
+    apart = share[same][:, None] * unit
+    tangential = _pair_mean(len(x), i[same], j[same], wi[same], wj[same], -apart, apart)
+    tangential -= dot(tangential, normals)[:, None] * normals
+    return shift + tangential
+
+
+def _pair_mean(n: int, i: np.ndarray, j: np.ndarray, wi: np.ndarray, wj: np.ndarray,
+               move_i: np.ndarray, move_j: np.ndarray) -> np.ndarray:
+    """(n, 3) each vertex's moves over its pairs (weights ``wi``/``wj``: 1 if free), averaged."""
     count = np.bincount(i, wi, minlength=n) + np.bincount(j, wj, minlength=n)
-    return (amount / np.maximum(count, 1.0))[:, None] * normals
+    total = np.empty((n, 3))
+    for axis in range(3):
+        total[:, axis] = (np.bincount(i, wi * move_i[:, axis], minlength=n)
+                          + np.bincount(j, wj * move_j[:, axis], minlength=n))
+    return total / np.maximum(count, 1.0)[:, None]
 
 
 def snap(x: np.ndarray, fixed: np.ndarray, snapped_point: np.ndarray, taken: np.ndarray,
