@@ -62,9 +62,9 @@ def self_collision(x: np.ndarray, normals: np.ndarray, free: np.ndarray, topo: T
     inside, as a foil flattening onto a plate does: each free vertex moves out along its own normal
     by its share of the overlap. Where the normals agree (cosine above SAME_SHEET_COS), the pair is
     one sheet crowding on a convex part (there any two close vertices pass the test): they move
-    apart within their tangent planes instead. Pushed out along the normals, crowded vertices were
-    lifted off the cloud, which propped webs over gaps. Sheets that face each other with their
-    outsides (the two walls of a dent) are left alone: pressure already pulls them apart.
+    apart within their tangent planes instead, since pushing them out along the normals lifts
+    them off the cloud. Sheets that face each other with their outsides (the two walls of a dent)
+    are left alone: pressure already pulls them apart.
     """
     shift = np.zeros_like(x)
     pairs = parallel.step_tree(x).query_pairs(gap, output_type="ndarray")
