@@ -84,14 +84,14 @@ def self_collision(x: np.ndarray, normals: np.ndarray, free: np.ndarray, topo: T
     share = (gap - length) / np.maximum(wi + wj, 1.0)
     # Facing sheets: out along each vertex's own normal.
     f = ~same
-    shift += _pair_mean(len(x), i[f], j[f], wi[f], wj[f], share[f][:, None] * normals[i[f]],
+    facing = _pair_mean(len(x), i[f], j[f], wi[f], wj[f], share[f][:, None] * normals[i[f]],
                         share[f][:, None] * normals[j[f]])
     # One sheet crowding: apart along the line between them, then into the tangent plane.
     unit = d[same] / np.maximum(length[same], 1e-300)[:, None]
     apart = share[same][:, None] * unit
-    tangential = _pair_mean(len(x), i[same], j[same], wi[same], wj[same], -apart, apart)
-    tangential -= dot(tangential, normals)[:, None] * normals
-    return shift + tangential
+    crowded = _pair_mean(len(x), i[same], j[same], wi[same], wj[same], -apart, apart)
+    crowded -= dot(crowded, normals)[:, None] * normals
+    return facing + crowded
 
 
 def _pair_mean(n: int, i: np.ndarray, j: np.ndarray, wi: np.ndarray, wj: np.ndarray,
