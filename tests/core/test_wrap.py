@@ -201,11 +201,13 @@ def test_a_foil_that_settles_through_itself_retreats_and_settles_again():
     more gently, instead of ending the run unconverged."""
     from foil_addon.core.simulation import VALIDATE_EVERY
     sim = FoilSimulation(clouds.sphere(600, seed=3).points, FoilParams())
-    real_validate, failed = sim._validate, []
+    real_validate, failed, calls = sim._validate, [], []
 
     def validate_failing_once_at_the_settle():
-        at_settle = (sim.level_index == sim.plan.subdivisions
-                     and sim.iteration % VALIDATE_EVERY != 0)
+        # The periodic check is the first of its iteration; the settle check is any other.
+        periodic = sim.iteration % VALIDATE_EVERY == 0 and sim.iteration not in calls
+        calls.append(sim.iteration)
+        at_settle = sim.level_index == sim.plan.subdivisions and not periodic
         if at_settle and not failed:
             failed.append(sim.iteration)
             return False
