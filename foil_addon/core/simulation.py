@@ -32,7 +32,7 @@ VALIDATE_EVERY = 10        # iterations between exact self-intersection checks (
 DIVERGENCE_RADIUS = 10.0   # unit frame: the cloud spans 1, the initial sphere about 0.6
 CONVERGENCE_WINDOW = 20    # the epsilon test also accepts a mean step over this many iterations
                            # below epsilon: contacts chatter in place, they no longer travel
-SETTLE_AFTER = 25          # iterations into the finest level after which the step cap decays,
+SETTLE_AFTER = 60          # iterations into the finest level after which the step cap decays,
 SETTLE_DECAY = 0.9         # by this factor per iteration: contacts that chatter come to rest,
                            # and the foil settles closer to the points than it does at full step
 GUARD_PASSES = 3           # alternations of the fold and enclosure guards per step
