@@ -94,15 +94,22 @@ def self_collision(x: np.ndarray, normals: np.ndarray, free: np.ndarray, topo: T
     return facing + crowded
 
 
+def _scatter_mean(n: int, *groups) -> np.ndarray:
+    """(n, 3) per-vertex mean of moves scattered by bincount. Each group is (index, weight,
+    moves): move k goes to vertex index[k], already multiplied by weight[k], which counts it;
+    the groups' sums are added in order."""
+    count = sum(np.bincount(index, weight, minlength=n) for index, weight, _ in groups)
+    total = np.empty((n, 3))
+    for axis in range(3):
+        total[:, axis] = sum(np.bincount(index, moves[:, axis], minlength=n)
+                             for index, _, moves in groups)
+    return total / np.maximum(count, 1.0)[:, None]
+
+
 def _pair_mean(n: int, i: np.ndarray, j: np.ndarray, wi: np.ndarray, wj: np.ndarray,
                move_i: np.ndarray, move_j: np.ndarray) -> np.ndarray:
     """(n, 3) each vertex's moves over its pairs (weights ``wi``/``wj``: 1 if free), averaged."""
-    count = np.bincount(i, wi, minlength=n) + np.bincount(j, wj, minlength=n)
-    total = np.empty((n, 3))
-    for axis in range(3):
-        total[:, axis] = (np.bincount(i, wi * move_i[:, axis], minlength=n)
-                          + np.bincount(j, wj * move_j[:, axis], minlength=n))
-    return total / np.maximum(count, 1.0)[:, None]
+    return _scatter_mean(n, (i, wi, wi[:, None] * move_i), (j, wj, wj[:, None] * move_j))
 
 
 def snap(x: np.ndarray, fixed: np.ndarray, snapped_point: np.ndarray, taken: np.ndarray,
@@ -219,9 +226,5 @@ def point_face_contact(x: np.ndarray, free: np.ndarray, topo: Topology, around: 
     norm2 = np.maximum((weights ** 2).sum(axis=1), 1e-12)
     scale = (amount / norm2)[:, None] * weights                     # (h, 3) per corner
     direction = unit[face]                                          # (h, 3)
-    shift = np.zeros_like(x)
-    count = np.bincount(corners.ravel(), (weights > 0).ravel().astype(float), minlength=n)
-    for axis in range(3):
-        shift[:, axis] = np.bincount(corners.ravel(), (scale * direction[:, axis:axis + 1]).ravel(),
-                                     minlength=n)
-    return shift / np.maximum(count, 1.0)[:, None]
+    moves = (scale[:, :, None] * direction[:, None, :]).reshape(-1, 3)   # per corner
+    return _scatter_mean(n, (corners.ravel(), (weights > 0).ravel().astype(float), moves))
