@@ -179,3 +179,34 @@ def intersecting_faces(V, F) -> np.ndarray:
     mask = np.zeros(len(np.asarray(F).reshape(-1, 3)), dtype=bool)
     mask[self_intersections(V, F).reshape(-1)] = True
     return mask
+
+
+def crossing_faces(V, F, faces: np.ndarray) -> np.ndarray:
+    """(len(faces),) bool: which of ``faces`` intersect some other face of the mesh (exact).
+
+    For a few changed faces of a mesh otherwise known to be free of self-intersection: their boxes
+    are compared with every face's, not every pair of the mesh's. Both sides are grouped by box
+    size, as in ``candidate_chunks``, so that a few big faces do not widen every search."""
+    V = np.asarray(V, dtype=np.float64)
+    faces = np.asarray(faces, dtype=np.int64)
+    T = V[F]
+    lo, hi = T.min(axis=1), T.max(axis=1)
+    centre, half = (lo + hi) / 2, ((hi - lo) / 2).max(axis=1)
+    hit = np.zeros(len(faces), dtype=bool)
+    if len(faces) == 0:
+        return hit
+    every = [(b, cKDTree(centre[b]), half[b].max()) for b in _size_bins(half)]
+    for rows in _size_bins(half[faces]):
+        mine = faces[rows]
+        tree = cKDTree(centre[mine])
+        for others, other_tree, other_half in every:
+            near = tree.sparse_distance_matrix(other_tree, half[mine].max() + other_half,
+                                               p=np.inf, output_type="ndarray")
+            i, j = near["i"], others[near["j"]]
+            f = mine[i]
+            keep = (f != j) & (lo[f] <= hi[j]).all(axis=1) & (lo[j] <= hi[f]).all(axis=1)
+            i, f, j = i[keep], f[keep], j[keep]
+            for s in range(0, len(i), _CHUNK):
+                pairs = np.stack([f[s:s + _CHUNK], j[s:s + _CHUNK]], axis=1)
+                hit[rows[i[s:s + _CHUNK][pairs_intersect(V, F, pairs)]]] = True
+    return hit

@@ -79,6 +79,10 @@ class FoilParams:
     """Laplacian smoothing factor lambda in (0, 1); tangential, fixed vertices excluded. 0: off."""
     smoothing_interval: int = 1
     """Apply smoothing every this many iterations."""
+    edge_flips: bool = True
+    """Once the foil has converged, trade the shared edge of two triangles that meet at a shallow
+    angle for the other diagonal where that raises their smaller angle (our addition: better
+    triangles, the same surface; see README)."""
     min_angle: float = 15.0
     """Quality threshold (degrees) reported by the per-iteration validation."""
 

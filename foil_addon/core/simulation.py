@@ -12,14 +12,15 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from . import attraction, budget, contact, forces, integrate
+from . import attraction, budget, contact, flips, forces, integrate
 from .cloud import Cloud, validate_points
 from .containment import Containment
 from .crossings import CLOSE_EDGES, close_face_pairs, crossing_guard
 from .folds import fold_guard
 from .levels import Level, plan_levels, resolve_params
 from .intersect import has_self_intersection
-from .mesh import Topology, edge_lengths, enclosed_volume, subdivide_midpoint, vertex_normals
+from .mesh import (Topology, edge_face_pairs, edge_lengths, enclosed_volume, face_edge_index,
+                   subdivide_midpoint, vertex_normals)
 from .quality import triangle_min_angles
 from .params import FoilParams
 from .result import STAT_KEYS, WrapResult
@@ -85,6 +86,8 @@ class FoilSimulation:
         self._stalled = False
         self._retreats = 0
         self._checkpoint = None
+        self.flips = 0              # diagonals traded at the end (``flips``)
+        self.crowded = np.zeros(len(x), dtype=bool)   # near another sheet of foil at some step
         self.containment = Containment(self.cloud.points, ENCLOSURE_ALLOWANCE)
         self._enter_level(faces)
         self._validate()
@@ -212,6 +215,8 @@ class FoilSimulation:
             self.done = True
             self.message = (f"stopped at max_iterations={self.params.max_iterations} before the "
                             f"epsilon test was met; raise max_iterations or epsilon.")
+        if self.done and self.params.edge_flips:
+            self._flip_edges()
         self._record(force=self.done or topology_changed)
         return self._info(displacement * self.cloud.scale, topology_changed)
 
@@ -225,6 +230,7 @@ class FoilSimulation:
         topo, edge_faces = self.level.topo, self.level.edge_faces
         around, radius = self.level.around, CLOSE_EDGES * mean_edge
         close = close_face_pairs(x, topo, around, radius, x_old)   # once per step
+        self._mark_crowded(x, close)
 
         def sheet_guards(moved):
             """``moved``: the vertices put back since the last crossing test (None: all), the only
@@ -253,6 +259,16 @@ class FoilSimulation:
             self.snapped_point[undone] = -1
             self.fixed[undone] = False
         return reverted, int(undone.sum())
+
+    def _mark_crowded(self, x, close) -> None:
+        """Record the corners of close faces that turn apart (two sheets, or a sharp fold):
+        there a final edge flip could make some recorded frame cross itself."""
+        faces = self.level.topo.faces[close]                  # (k, 2, 3)
+        a, b, c = (x[faces[..., k]] for k in range(3))
+        normal = np.cross(b - a, c - a)
+        normal /= np.maximum(np.linalg.norm(normal, axis=-1, keepdims=True), 1e-300)
+        apart = np.einsum("ij,ij->i", normal[:, 0], normal[:, 1]) < -contact.SAME_SHEET_COS
+        self.crowded[faces[apart].ravel()] = True
 
     def _retreat(self) -> None:
         """Back to the last valid state, and on more gently: half the pressure, half the step.
@@ -323,6 +339,7 @@ class FoilSimulation:
         self.v = np.zeros_like(self.x)
         n_new = len(self.x) - len(self.fixed)
         self.fixed = np.concatenate([self.fixed, np.zeros(n_new, dtype=bool)])
+        self.crowded = (prolong @ self.crowded.astype(float)) > 0   # and what lies between
         self.snapped_point = np.concatenate([self.snapped_point, np.full(n_new, -1, dtype=np.int64)])
         self.level_index += 1
         self._enter_level(faces)
@@ -353,6 +370,34 @@ class FoilSimulation:
                         "or raise damping. The last valid state is kept.")
         self._record(force=True)
         return self._info(float("nan"), False)
+
+    # -- the finished foil -----------------------------------------------------------------------
+    def _flip_edges(self) -> None:
+        """Trade diagonals of nearly flat triangle pairs where that raises the worst angles
+        (``flips``); kept only if the foil is still free of self-intersection."""
+        lvl = self.level
+        near_crowd = self.crowded | ((lvl.topo.adjacency @ self.crowded.astype(float)) > 0)
+        faces, made = flips.improve_by_flips(self.x, lvl.topo.faces, lvl.obstacles.real,
+                                             lvl.obstacles.real_tree, ENCLOSURE_ALLOWANCE,
+                                             self._history, near_crowd)
+        if made == 0 or has_self_intersection(self.x, faces):
+            return
+        lvl.topo = Topology.from_faces(faces, len(self.x))
+        lvl.around = contact.vertex_faces(lvl.topo)
+        lvl.edge_faces = edge_face_pairs(face_edge_index(lvl.topo), len(lvl.topo.edges))
+        lvl.stiffness_matrix = None
+        self.flips = made
+
+    def _history(self, ids: np.ndarray):
+        """Positions of the current topology's vertices ``ids`` in each recorded frame."""
+        rows = {}
+        for level, frame in self._frames:
+            if level not in rows:
+                pick = sp.identity(len(self.x), format="csr")[ids]
+                for prolong in reversed(self._prolongations[level:]):
+                    pick = pick @ prolong
+                rows[level] = pick
+            yield rows[level] @ frame.astype(np.float64)
 
     # -- recording ------------------------------------------------------------------------------
     def _record(self, force: bool = False) -> None:

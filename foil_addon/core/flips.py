@@ -1,0 +1,183 @@
+"""Edge flips that raise the worst angles of the finished foil without moving a vertex.
+
+The foil keeps the connectivity of the subdivided sphere it started as. Around features and pins
+some vertices end with too many or too few neighbours, and no smoothing gives their triangles good
+angles. Two triangles that meet at a shallow angle can trade their shared edge for the other
+diagonal of their quad: where that raises the smaller of their minimum angles, the mesh is better
+and the surface moves by no more than the thin tetrahedron of the four corners. A flip is made
+only where
+
+- the two faces meet within MAX_DIHEDRAL degrees of flat in the final foil;
+- the other diagonal is not an edge already (which also keeps every vertex at three neighbours);
+- no cloud point would end outside the new faces by more than ``allowance`` and by more than it
+  is outside the old ones (a point in the tetrahedron a flip cuts off, or one a hair outside);
+- in every recorded frame the two new triangles face the way the old pair does, with a fold no
+  sharper than FRAME_DIHEDRAL: the whole history is drawn with the final faces (one mesh, one
+  shape key per frame), so no frame may fold where it did not;
+- no other sheet of foil came near the quad in any frame (the caller's ``crowded`` vertices):
+  there a frame could cross itself where the tetrahedron meets the other sheet, and testing
+  every frame exactly costs more than the whole flip pass;
+- the new faces cross no other face of the final foil (exact test).
+
+Flips go in rounds of edges that share no face, the largest gains first.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Iterable, NamedTuple
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .intersect import crossing_faces
+from .quality import triangle_min_angles
+
+MAX_DIHEDRAL = 30.0    # degrees between the two faces' normals in the final foil
+FRAME_DIHEDRAL = 90.0  # degrees between them in any recorded frame
+MIN_GAIN = 0.1         # degrees a flip must add to the pair's smaller minimum angle
+MAX_ROUNDS = 20
+
+History = Callable[[np.ndarray], Iterable[np.ndarray]]
+"""Given vertex ids (u,), yields their positions (u, 3) in each recorded frame."""
+
+
+class Quads(NamedTuple):
+    """Every edge p-q of a closed oriented mesh with its faces f1 = (p, q, c1), f2 = (q, p, c2)."""
+    p: np.ndarray
+    q: np.ndarray
+    c1: np.ndarray
+    c2: np.ndarray
+    f1: np.ndarray
+    f2: np.ndarray
+    keys: np.ndarray    # key lo * n + hi of the edge p-q (ascending in ``of``)
+
+    @classmethod
+    def of(cls, faces: np.ndarray, n: int) -> "Quads":
+        tail, head = faces.ravel(), faces[:, [1, 2, 0]].ravel()
+        opposite = faces[:, [2, 0, 1]].ravel()
+        key = np.minimum(tail, head) * n + np.maximum(tail, head)
+        order = np.argsort(key, kind="stable")
+        one, two = order[0::2], order[1::2]            # closed: every edge has two half-edges
+        return cls(tail[one], head[one], opposite[one], opposite[two], one // 3, two // 3,
+                   key[one])
+
+    def take(self, rows: np.ndarray) -> "Quads":
+        return Quads(*(a[rows] for a in self))
+
+    def flipped(self) -> tuple[np.ndarray, np.ndarray]:
+        """The two faces with the other diagonal c1-c2, in the same orientation."""
+        return (np.stack([self.p, self.c2, self.c1], axis=1),
+                np.stack([self.q, self.c1, self.c2], axis=1))
+
+
+def _keeps_facing(P, Q, C1, C2, max_dihedral: float) -> np.ndarray:
+    """Whether the quads (corner positions, any leading shape) are folded no sharper than
+    ``max_dihedral`` degrees and both flipped triangles face the way the pair does."""
+    n1, n2 = np.cross(Q - P, C1 - P), np.cross(P - Q, C2 - Q)
+    lengths = np.linalg.norm(n1, axis=-1) * np.linalg.norm(n2, axis=-1)
+    flat = np.einsum("...k,...k->...", n1, n2) >= np.cos(np.radians(max_dihedral)) * lengths
+    pair = n1 + n2
+    g1, g2 = np.cross(C2 - P, C1 - P), np.cross(C1 - Q, C2 - Q)
+    return (flat & (np.einsum("...k,...k->...", g1, pair) > 0)
+            & (np.einsum("...k,...k->...", g2, pair) > 0) & (lengths > 0))
+
+
+def _gain(x, quads: Quads) -> np.ndarray:
+    """Degrees a flip adds to the smaller minimum angle of each pair."""
+    faces = np.stack([quads.p, quads.q, quads.c1], axis=1), np.stack([quads.q, quads.p, quads.c2], axis=1)
+    old = np.minimum(*(triangle_min_angles(x, f) for f in faces))
+    new = np.minimum(*(triangle_min_angles(x, f) for f in quads.flipped()))
+    return new - old
+
+
+def _exposes(x, quads: Quads, tree: cKDTree, points: np.ndarray, allowance: float) -> np.ndarray:
+    """Whether a flip would leave a cloud point near its quad farther than ``allowance`` outside,
+    and farther out than it is now. Outside a pair of faces means above both planes where their
+    edge is a valley, above either where it is a ridge; a ridge flipped becomes a valley."""
+    corners = x[np.stack([quads.p, quads.q, quads.c1, quads.c2], axis=1)]      # (c, 4, 3)
+    centre = corners.mean(axis=1)
+    radius = np.linalg.norm(corners - centre[:, None], axis=2).max(axis=1)
+    near = cKDTree(centre).sparse_distance_matrix(tree, float(radius.max(initial=0.0)),
+                                                  output_type="ndarray")
+    i, j = near["i"], near["j"]
+    keep = near["v"] <= radius[i]
+    i, j = i[keep], j[keep]
+    P, Q, C1, C2 = (corners[i, k] for k in range(4))
+
+    def height(s, a, b, c):      # signed distances of s above the planes of (a, b, c)
+        n = np.cross(b - a, c - a)
+        return np.einsum("ik,ik->i", s - a, n) / np.maximum(np.linalg.norm(n, axis=1), 1e-300)
+
+    s = points[j]
+    old = np.stack([height(s, P, Q, C1), height(s, Q, P, C2)])
+    new = np.stack([height(s, P, C2, C1), height(s, Q, C1, C2)])
+    ridge = height(C2, P, Q, C1) < 0
+    outside_old = np.where(ridge, old.max(axis=0), old.min(axis=0))
+    outside_new = np.where(ridge, new.min(axis=0), new.max(axis=0))
+    cut = (outside_new > allowance) & (outside_new > outside_old)
+    return np.bincount(i[cut], minlength=len(quads.p)) > 0
+
+
+def _independent(quads: Quads, gain: np.ndarray, n_faces: int, n: int) -> np.ndarray:
+    """Rows of candidates that share no face with a better one, nor their new edge."""
+    order = np.argsort(-gain, kind="stable")
+    rank = np.empty(len(order), dtype=np.int64)
+    rank[order] = np.arange(len(order))
+    best = np.full(n_faces, len(order), dtype=np.int64)
+    np.minimum.at(best, quads.f1, rank)
+    np.minimum.at(best, quads.f2, rank)
+    rows = np.flatnonzero((best[quads.f1] == rank) & (best[quads.f2] == rank))
+    rows = rows[np.argsort(rank[rows], kind="stable")]           # best first
+    c1, c2 = quads.c1[rows], quads.c2[rows]
+    _, first = np.unique(np.minimum(c1, c2) * n + np.maximum(c1, c2), return_index=True)
+    return rows[np.sort(first)]
+
+
+def improve_by_flips(x: np.ndarray, faces: np.ndarray, points: np.ndarray, tree: cKDTree,
+                     allowance: float, history: History,
+                     crowded: np.ndarray | None = None) -> tuple[np.ndarray, int]:
+    """Faces of the foil ``x`` with diagonals flipped where that raises the worst angles, and
+    the number of flips made. ``tree`` is a k-d tree of the cloud ``points``; ``crowded`` (n,)
+    marks vertices whose quads must keep their diagonal (where another sheet of foil came close
+    in some frame). Each round's new faces are tested against the final foil: a flip whose faces
+    would cross another is taken back and not tried again."""
+    faces = np.array(faces, dtype=np.int64, copy=True)
+    n, made = len(x), 0
+    crowded = np.zeros(n, dtype=bool) if crowded is None else crowded
+    refused = np.zeros(0, dtype=np.int64)     # keys of edges whose flip crossed the foil
+    for _ in range(MAX_ROUNDS):
+        quads = Quads.of(faces, n)
+        new_keys = np.minimum(quads.c1, quads.c2) * n + np.maximum(quads.c1, quads.c2)
+        fresh = (quads.c1 != quads.c2) & ~np.isin(quads.keys, refused)
+        fresh &= ~(crowded[quads.p] | crowded[quads.q] | crowded[quads.c1] | crowded[quads.c2])
+        fresh &= quads.keys[np.minimum(np.searchsorted(quads.keys, new_keys),     # not an edge yet
+                                       len(quads.keys) - 1)] != new_keys
+        rows = np.flatnonzero(fresh)
+        rows = rows[_keeps_facing(*(x[a[rows]] for a in quads[:4]), MAX_DIHEDRAL)]
+        gain = _gain(x, quads.take(rows))
+        rows, gain = rows[gain > MIN_GAIN], gain[gain > MIN_GAIN]
+        keep = ~_exposes(x, quads.take(rows), tree, points, allowance)
+        rows, gain = rows[keep], gain[keep]
+        if len(rows):
+            corners = np.concatenate([a[rows] for a in quads[:4]])
+            ok = np.ones(len(rows), dtype=bool)
+            for frame in history(corners):
+                ok &= _keeps_facing(*frame.reshape(4, len(rows), 3), FRAME_DIHEDRAL)
+            rows, gain = rows[ok], gain[ok]
+        if len(rows) == 0:
+            break
+        chosen = quads.take(rows[_independent(quads.take(rows), gain, len(faces), n)])
+        old1, old2 = faces[chosen.f1], faces[chosen.f2]
+        faces[chosen.f1], faces[chosen.f2] = chosen.flipped()
+        live = np.ones(len(chosen.p), dtype=bool)
+        while live.any():      # taking a flip back can expose its old faces to a new one
+            ids = np.flatnonzero(live)
+            crossed = crossing_faces(x, faces, np.concatenate([chosen.f1[ids], chosen.f2[ids]]))
+            bad = ids[crossed.reshape(2, -1).any(axis=0)]
+            if len(bad) == 0:
+                break
+            faces[chosen.f1[bad]], faces[chosen.f2[bad]] = old1[bad], old2[bad]
+            live[bad] = False
+            refused = np.concatenate([refused, chosen.keys[bad]])
+        made += int(live.sum())
+    return faces, made

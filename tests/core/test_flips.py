@@ -1,0 +1,148 @@
+"""Edge flips of the finished foil: better angles, the same surface, no point let out, no frame
+folded."""
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from foil_addon.core import flips, quality
+from foil_addon.core.topology import edge_topology
+
+
+def rhombus_pyramid(lift=0.0):
+    """A pyramid under a long rhombus A B C D (apex below), its top split along the long
+    diagonal A-C into two thin triangles. ``lift`` raises A and C: the top folds along A-C."""
+    x = np.array([[0, 0, lift], [2, -0.5, 0], [4, 0, lift], [2, 0.5, 0], [2, 0, -1]], float)
+    faces = np.array([[0, 1, 2], [0, 2, 3], [1, 0, 4], [2, 1, 4], [3, 2, 4], [0, 3, 4]])
+    return x, faces
+
+
+def no_history(ids):
+    return iter(())
+
+
+def flip(x, faces, points=None, history=no_history):
+    points = np.zeros((0, 3)) if points is None else np.asarray(points, float)
+    return flips.improve_by_flips(x, faces, points, cKDTree(points), 1e-6, history)
+
+
+def edges(faces):
+    return {tuple(sorted(e)) for f in faces for e in ((f[0], f[1]), (f[1], f[2]), (f[2], f[0]))}
+
+
+def test_quads_name_every_edge_once_with_its_two_faces_in_order():
+    x, faces = rhombus_pyramid()
+    quads = flips.Quads.of(faces, len(x))
+    assert len(quads.p) == len(edges(faces)) == 9
+    for p, q, c1, c2, f1, f2 in zip(*quads[:6]):
+        assert (p, q, c1) in {tuple(np.roll(faces[f1], k)) for k in range(3)}
+        assert (q, p, c2) in {tuple(np.roll(faces[f2], k)) for k in range(3)}
+
+
+def test_the_thin_top_trades_its_long_diagonal_and_nothing_else_changes():
+    x, faces = rhombus_pyramid()
+    new, made = flip(x, faces)
+    assert made == 1
+    assert (1, 3) in edges(new) and (0, 2) not in edges(new)
+    assert edge_topology(new).valid_closed_manifold
+    before, after = quality.triangle_min_angles(x, faces), quality.triangle_min_angles(x, new)
+    assert after.min() > before.min() + 10.0
+    np.testing.assert_allclose(quality.face_areas(x, new).sum(), quality.face_areas(x, faces).sum())
+    # the sides meet the top at far more than MAX_DIHEDRAL: they keep their edges
+    assert sorted(map(tuple, np.sort(new[2:], axis=1))) == sorted(map(tuple, np.sort(faces[2:], axis=1)))
+
+
+def test_a_fold_sharper_than_the_limit_is_kept():
+    x, faces = rhombus_pyramid(lift=0.5)      # the two top faces meet at about 90 degrees
+    assert flip(x, faces)[1] == 0
+
+
+def test_a_point_under_a_ridge_keeps_it():
+    x, faces = rhombus_pyramid(lift=0.1)      # a shallow ridge along A-C
+    assert flip(x, faces)[1] == 1
+    under_the_ridge = [[2.0, 0.0, 0.05]]       # inside the tetrahedron the flip would cut off
+    assert flip(x, faces, under_the_ridge)[1] == 0
+    below_the_new_faces = [[2.0, 0.0, -0.05]]
+    assert flip(x, faces, below_the_new_faces)[1] == 1
+
+
+def test_a_frame_in_which_the_new_triangles_would_fold_keeps_the_diagonal():
+    x, faces = rhombus_pyramid()
+    earlier = x.copy()
+    earlier[0] = [2.2, 0.0, 0.0]    # A inside the triangle B C D: the quad is not convex then
+    assert np.all(quality.triangle_min_angles(earlier, faces[:2]) > 0)
+
+    def history(ids):
+        yield earlier[ids]
+        yield x[ids]
+
+    assert flip(x, faces, history=history)[1] == 0
+    assert flip(x, faces, history=lambda ids: iter([x[ids]]))[1] == 1
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_crumpled_sphere_gains_angles_and_stays_closed(seed):
+    from foil_addon.core.sphere import initial_foil
+    x, faces = initial_foil(400, np.zeros(3), 1.0)
+    rng = np.random.default_rng(seed)
+    x = x * (1.0 + 0.02 * rng.standard_normal(len(x)))[:, None]   # still star-shaped
+    x += 0.01 * rng.standard_normal(x.shape)
+    new, made = flip(x, faces)
+    assert made > 0
+    top = edge_topology(new)
+    assert top.valid_closed_manifold and top.genus == 0
+    assert not quality.has_self_intersection(x, new)
+    assert np.percentile(quality.triangle_min_angles(x, new), 5) > \
+        np.percentile(quality.triangle_min_angles(x, faces), 5)
+
+
+def test_a_flip_that_would_cut_through_another_sheet_is_taken_back():
+    x, faces = rhombus_pyramid(lift=0.1)      # flipping the ridge A-C lowers the top to z = 0
+    assert flip(x, faces)[1] == 1
+    # a small closed tetrahedron inside, straddling z = 0 under the ridge: the old top clears it,
+    # the flipped one would cut it
+    tet = np.array([[1.98, -0.02, -0.02], [2.02, -0.02, -0.02], [2.0, 0.02, -0.02], [2.0, 0.0, 0.03]])
+    tet_faces = np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]]) + len(x)
+    both_x, both_faces = np.vstack([x, tet]), np.vstack([faces, tet_faces])
+    assert not quality.has_self_intersection(both_x, both_faces)
+    new, made = flip(both_x, both_faces)
+    assert made == 0 and not quality.has_self_intersection(both_x, new)
+    np.testing.assert_array_equal(new, both_faces)
+
+
+def test_a_crowded_corner_keeps_its_quad():
+    x, faces = rhombus_pyramid()
+    crowded = np.zeros(len(x), dtype=bool)
+    crowded[3] = True                          # D: another sheet came near it once
+    points = np.zeros((0, 3))
+    new, made = flips.improve_by_flips(x, faces, points, cKDTree(points), 1e-6, no_history, crowded)
+    assert made == 0
+
+
+@pytest.fixture(scope="module")
+def star_prism_runs():
+    from foil_addon.core import FoilParams, clouds, wrap
+    cloud = clouds.star_prism(n=2000, seed=0)
+    params = FoilParams(target_vertices=2562)
+    return cloud, wrap(cloud.points, params), wrap(cloud.points, params.replace(edge_flips=False))
+
+
+def test_flips_move_no_vertex_and_raise_the_worst_angles(star_prism_runs):
+    _, flipped, plain = star_prism_runs
+    np.testing.assert_array_equal(flipped.vertices, plain.vertices)
+    np.testing.assert_array_equal(flipped.frames, plain.frames)
+    assert edges(flipped.faces) != edges(plain.faces)
+    assert len(edges(flipped.faces)) == len(edges(plain.faces))
+    angles = [quality.triangle_min_angles(r.vertices, r.faces) for r in (flipped, plain)]
+    assert np.percentile(angles[0], 5) > np.percentile(angles[1], 5)
+
+
+def test_every_frame_stays_valid_with_the_flipped_faces(star_prism_runs):
+    cloud, flipped, _ = star_prism_runs
+    top = edge_topology(flipped.faces)
+    assert top.valid_closed_manifold and top.genus == 0
+    for frame in flipped.frames.astype(float):
+        assert not quality.degenerate_faces(frame, flipped.faces).any()
+        assert not quality.has_self_intersection(frame, flipped.faces)
+    diag = quality.bbox_diagonal(cloud.points)
+    assert quality.enclosure(flipped.vertices, flipped.faces, cloud.points, 1e-3 * diag).all()
