@@ -36,6 +36,7 @@ MAX_DIHEDRAL = 30.0    # degrees between the two faces' normals in the final foi
 FRAME_DIHEDRAL = 90.0  # degrees between them in any recorded frame
 MIN_GAIN = 0.1         # degrees a flip must add to the pair's smaller minimum angle
 MAX_ROUNDS = 20
+SEARCH_CHUNK = 4096  # quads per neighbour search for cloud points
 
 History = Callable[[np.ndarray], Iterable[np.ndarray]]
 """Given vertex ids (u,), yields their positions (u, 3) in each recorded frame."""
@@ -97,25 +98,34 @@ def _exposes(x, quads: Quads, tree: cKDTree, points: np.ndarray, allowance: floa
     corners = x[np.stack([quads.p, quads.q, quads.c1, quads.c2], axis=1)]      # (c, 4, 3)
     centre = corners.mean(axis=1)
     radius = np.linalg.norm(corners - centre[:, None], axis=2).max(axis=1)
-    near = cKDTree(centre).sparse_distance_matrix(tree, float(radius.max(initial=0.0)),
-                                                  output_type="ndarray")
-    i, j = near["i"], near["j"]
-    keep = near["v"] <= radius[i]
-    i, j = i[keep], j[keep]
-    P, Q, C1, C2 = (corners[i, k] for k in range(4))
+    exposes = np.zeros(len(radius), dtype=bool)
+    # Quads of like size together, so that one large quad does not widen every search.
+    for rows in np.array_split(np.argsort(radius), max(1, len(radius) // SEARCH_CHUNK)):
+        if len(rows) == 0:
+            continue
+        near = cKDTree(centre[rows]).sparse_distance_matrix(tree, float(radius[rows].max()),
+                                                            output_type="ndarray")
+        i, j = rows[near["i"]], near["j"]
+        keep = near["v"] <= radius[i]
+        i, j = i[keep], j[keep]
+        exposes[i[_cuts(corners[i], points[j], allowance)]] = True
+    return exposes
+
+
+def _cuts(corners: np.ndarray, s: np.ndarray, allowance: float) -> np.ndarray:
+    """For each quad (corners p, q, c1, c2) and point s: whether the flip leaves s outside."""
+    P, Q, C1, C2 = (corners[:, k] for k in range(4))
 
     def height(s, a, b, c):      # signed distances of s above the planes of (a, b, c)
         n = np.cross(b - a, c - a)
         return np.einsum("ik,ik->i", s - a, n) / np.maximum(np.linalg.norm(n, axis=1), 1e-300)
 
-    s = points[j]
     old = np.stack([height(s, P, Q, C1), height(s, Q, P, C2)])
     new = np.stack([height(s, P, C2, C1), height(s, Q, C1, C2)])
     ridge = height(C2, P, Q, C1) < 0
     outside_old = np.where(ridge, old.max(axis=0), old.min(axis=0))
     outside_new = np.where(ridge, new.min(axis=0), new.max(axis=0))
-    cut = (outside_new > allowance) & (outside_new > outside_old)
-    return np.bincount(i[cut], minlength=len(quads.p)) > 0
+    return (outside_new > allowance) & (outside_new > outside_old)
 
 
 def _independent(quads: Quads, gain: np.ndarray, n_faces: int, n: int) -> np.ndarray:
