@@ -146,3 +146,18 @@ def test_every_frame_stays_valid_with_the_flipped_faces(star_prism_runs):
         assert not quality.has_self_intersection(frame, flipped.faces)
     diag = quality.bbox_diagonal(cloud.points)
     assert quality.enclosure(flipped.vertices, flipped.faces, cloud.points, 1e-3 * diag).all()
+
+
+def test_the_point_search_in_chunks_finds_what_one_search_finds(monkeypatch):
+    from foil_addon.core.sphere import initial_foil
+    x, faces = initial_foil(400, np.zeros(3), 1.0)
+    rng = np.random.default_rng(3)
+    x = x * (1.0 + 0.05 * rng.standard_normal(len(x)))[:, None]
+    ends = np.array(sorted(edges(faces)))
+    ends = ends[rng.random(len(ends)) < 0.4]
+    points = 0.995 * (x[ends[:, 0]] + x[ends[:, 1]]) / 2     # just under some edges
+    free, whole = flip(x, faces)[1], flip(x, faces, points)
+    assert 0 < whole[1] < free                   # some flips are refused for the points
+    monkeypatch.setattr(flips, "SEARCH_CHUNK", 7)
+    chunked = flip(x, faces, points)
+    np.testing.assert_array_equal(whole[0], chunked[0])
