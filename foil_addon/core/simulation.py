@@ -457,7 +457,8 @@ class FoilSimulation:
                                            budget.fitted_note(self.params, self.memory)])),
             radius_of_effectiveness=self.radius_of_effectiveness * self.cloud.scale,
             params=self.resolved.in_cloud_units(self.params, self.cloud.scale),
-            snapped_point=self.snapped_point.copy(), unguarded=self.containment.lost.copy())
+            snapped_point=self.snapped_point.copy(), unguarded=self.containment.lost.copy(),
+            edge_flips=self.flips)
 
 
 def _clip_rows(d: np.ndarray, cap: float) -> np.ndarray:

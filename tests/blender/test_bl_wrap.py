@@ -101,6 +101,8 @@ def test_bunny(empty_file, shared_models):
     assert bpy.ops.foil.wrap() == {"FINISHED"}
     key = check_foil(bpy.data.objects["Bunny_foil"], "Bunny")
     assert len(key.key_blocks) >= 10
+    flips = bpy.data.objects["Bunny_foil"]["foil_edge_flips"]
+    assert isinstance(flips, int) and flips >= 0
     assert np.array_equal(vertex_co(src), before)
 
 

@@ -132,6 +132,7 @@ def test_flips_move_no_vertex_and_raise_the_worst_angles(star_prism_runs):
     np.testing.assert_array_equal(flipped.vertices, plain.vertices)
     np.testing.assert_array_equal(flipped.frames, plain.frames)
     assert edges(flipped.faces) != edges(plain.faces)
+    assert flipped.edge_flips > 0 and plain.edge_flips == 0
     assert len(edges(flipped.faces)) == len(edges(plain.faces))
     angles = [quality.triangle_min_angles(r.vertices, r.faces) for r in (flipped, plain)]
     assert np.percentile(angles[0], 5) > np.percentile(angles[1], 5)
