@@ -80,9 +80,9 @@ class FoilParams:
     smoothing_interval: int = 1
     """Apply smoothing every this many iterations."""
     edge_flips: bool = True
-    """Once the foil has converged, trade the shared edge of two triangles that meet at a shallow
-    angle for the other diagonal where that raises their smaller angle (our addition: better
-    triangles, the same surface; see README)."""
+    """When the run ends, trade the shared edge of two triangles that meet at a shallow angle for
+    the other diagonal where that raises their smaller angle (our addition: better triangles,
+    the same vertices; see README)."""
     min_angle: float = 15.0
     """Quality threshold (degrees) reported by the per-iteration validation."""
 

@@ -36,7 +36,7 @@ class WrapResult:
     snapped_point: np.ndarray | None = None
     """(n,) int64 index of the cloud point each fixed vertex sits on, -1 for free vertices."""
     edge_flips: int = 0
-    """Shared edges traded for the other diagonal once the run converged (``FoilParams.edge_flips``)."""
+    """Shared edges traded for the other diagonal when the run ended (``FoilParams.edge_flips``)."""
     unguarded: np.ndarray | None = None
     """(N,) bool over the cloud points: those the enclosure guard had to let go (normally none).
 

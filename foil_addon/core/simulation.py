@@ -87,7 +87,7 @@ class FoilSimulation:
         self._retreats = 0
         self._checkpoint = None
         self.flips = 0              # diagonals traded at the end (``flips``)
-        self.crowded = np.zeros(len(x), dtype=bool)   # near another sheet of foil at some step
+        self._crowded = np.zeros(len(x), dtype=bool)  # near another sheet of foil at some step
         self.containment = Containment(self.cloud.points, ENCLOSURE_ALLOWANCE)
         self._enter_level(faces)
         self._validate()
@@ -261,14 +261,15 @@ class FoilSimulation:
         return reverted, int(undone.sum())
 
     def _mark_crowded(self, x, close) -> None:
-        """Record the corners of close faces that turn apart (two sheets, or a sharp fold):
-        there a final edge flip could make some recorded frame cross itself."""
+        """Record the corners of close faces whose normals are more than 120 degrees apart: two
+        sheets of foil facing each other, where a final edge flip could make some recorded frame
+        cross itself."""
         faces = self.level.topo.faces[close]                  # (k, 2, 3)
         a, b, c = (x[faces[..., k]] for k in range(3))
         normal = np.cross(b - a, c - a)
         normal /= np.maximum(np.linalg.norm(normal, axis=-1, keepdims=True), 1e-300)
         apart = np.einsum("ij,ij->i", normal[:, 0], normal[:, 1]) < -contact.SAME_SHEET_COS
-        self.crowded[faces[apart].ravel()] = True
+        self._crowded[faces[apart].ravel()] = True
 
     def _retreat(self) -> None:
         """Back to the last valid state, and on more gently: half the pressure, half the step.
@@ -339,7 +340,7 @@ class FoilSimulation:
         self.v = np.zeros_like(self.x)
         n_new = len(self.x) - len(self.fixed)
         self.fixed = np.concatenate([self.fixed, np.zeros(n_new, dtype=bool)])
-        self.crowded = (prolong @ self.crowded.astype(float)) > 0   # and what lies between
+        self._crowded = (prolong @ self._crowded.astype(float)) > 0   # and what lies between
         self.snapped_point = np.concatenate([self.snapped_point, np.full(n_new, -1, dtype=np.int64)])
         self.level_index += 1
         self._enter_level(faces)
@@ -373,10 +374,10 @@ class FoilSimulation:
 
     # -- the finished foil -----------------------------------------------------------------------
     def _flip_edges(self) -> None:
-        """Trade diagonals of nearly flat triangle pairs where that raises the worst angles
-        (``flips``); kept only if the foil is still free of self-intersection."""
+        """Trade the shared edges of triangle pairs that meet at a shallow angle where that raises
+        the worst angles (``flips``); kept only if the foil is still free of self-intersection."""
         lvl = self.level
-        near_crowd = self.crowded | ((lvl.topo.adjacency @ self.crowded.astype(float)) > 0)
+        near_crowd = self._crowded | ((lvl.topo.adjacency @ self._crowded.astype(float)) > 0)
         faces, made = flips.improve_by_flips(self.x, lvl.topo.faces, lvl.obstacles.real,
                                              lvl.obstacles.real_tree, ENCLOSURE_ALLOWANCE,
                                              self._history, near_crowd)
