@@ -390,7 +390,8 @@ class FoilSimulation:
         self.flips = made
 
     def _history(self, ids: np.ndarray):
-        """Positions of the current topology's vertices ``ids`` in each recorded frame."""
+        """Positions of the current topology's vertices ``ids`` in each recorded frame: the
+        frames of coarser levels through the prolongations of the subdivisions since (exact)."""
         rows = {}
         for level, frame in self._frames:
             if level not in rows:
@@ -445,10 +446,7 @@ class FoilSimulation:
     def result(self) -> WrapResult:
         """The foil now and every recorded frame expressed on the current topology."""
         frames = np.empty((len(self._frames), len(self.x), 3), dtype=np.float32)
-        for k, (level, frame) in enumerate(self._frames):
-            mapped = frame.astype(np.float64)
-            for prolong in self._prolongations[level:]:
-                mapped = prolong @ mapped
+        for k, mapped in enumerate(self._history(np.arange(len(self.x)))):
             frames[k] = mapped
         return WrapResult(
             vertices=self.positions, faces=self.level.topo.faces.copy(), frames=frames,
