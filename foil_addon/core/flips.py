@@ -7,13 +7,14 @@ diagonal of their quad: where that raises the smaller of their minimum angles, t
 and the surface moves by no more than the thin tetrahedron of the four corners. A flip is made
 only where
 
-- the two faces meet within MAX_DIHEDRAL degrees of flat in the final foil;
+- the two faces meet within MAX_DIHEDRAL degrees of flat in the final foil, and so do the two
+  new ones;
 - the other diagonal is not an edge already (which also keeps every vertex at three neighbours);
 - no cloud point would end outside the new faces by more than ``allowance`` and by more than it
   is outside the old ones (a point in the tetrahedron a flip cuts off, or one a hair outside);
-- in every recorded frame the two new triangles face the way the old pair does, with a fold no
-  sharper than FRAME_DIHEDRAL: the whole history is drawn with the final faces (one mesh, one
-  shape key per frame), so no frame may fold where it did not;
+- in every recorded frame the two new triangles face the way the old pair does, and neither
+  pair is folded sharper than FRAME_DIHEDRAL: the whole history is drawn with the final faces
+  (one mesh, one shape key per frame), so no frame may fold where it did not;
 - no other sheet of foil came near the quad in any frame (the caller's ``crowded`` vertices):
   there a frame could cross itself where the tetrahedron meets the other sheet, and testing
   every frame exactly costs more than the whole flip pass;
@@ -54,6 +55,7 @@ class Quads(NamedTuple):
 
     @classmethod
     def of(cls, faces: np.ndarray, n: int) -> "Quads":
+        faces = np.asarray(faces, dtype=np.int64)     # keys lo * n + hi overflow int32
         tail, head = faces.ravel(), faces[:, [1, 2, 0]].ravel()
         opposite = faces[:, [2, 0, 1]].ravel()
         key = np.minimum(tail, head) * n + np.maximum(tail, head)
@@ -73,14 +75,18 @@ class Quads(NamedTuple):
 
 def _keeps_facing(P, Q, C1, C2, max_dihedral: float) -> np.ndarray:
     """Whether the quads (corner positions, any leading shape) are folded no sharper than
-    ``max_dihedral`` degrees and both flipped triangles face the way the pair does."""
+    ``max_dihedral`` degrees along either diagonal, and both flipped triangles face the way the
+    pair does: the tetrahedron of the four corners is thin, before and after the flip."""
+    def within(u, v):
+        lengths = np.linalg.norm(u, axis=-1) * np.linalg.norm(v, axis=-1)
+        return (np.einsum("...k,...k->...", u, v) >= np.cos(np.radians(max_dihedral)) * lengths) \
+            & (lengths > 0)
+
     n1, n2 = np.cross(Q - P, C1 - P), np.cross(P - Q, C2 - Q)
-    lengths = np.linalg.norm(n1, axis=-1) * np.linalg.norm(n2, axis=-1)
-    flat = np.einsum("...k,...k->...", n1, n2) >= np.cos(np.radians(max_dihedral)) * lengths
-    pair = n1 + n2
     g1, g2 = np.cross(C2 - P, C1 - P), np.cross(C1 - Q, C2 - Q)
-    return (flat & (np.einsum("...k,...k->...", g1, pair) > 0)
-            & (np.einsum("...k,...k->...", g2, pair) > 0) & (lengths > 0))
+    pair = n1 + n2
+    return (within(n1, n2) & within(g1, g2) & (np.einsum("...k,...k->...", g1, pair) > 0)
+            & (np.einsum("...k,...k->...", g2, pair) > 0))
 
 
 def _gain(x, quads: Quads) -> np.ndarray:

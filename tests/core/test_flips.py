@@ -57,6 +57,21 @@ def test_a_fold_sharper_than_the_limit_is_kept():
     assert flip(x, faces)[1] == 0
 
 
+def test_a_flip_that_would_make_a_sharp_crease_is_refused():
+    x, faces = rhombus_pyramid()
+    # the two top faces meet 28 degrees from flat along A-C, but B and D stand high above it:
+    # along B-D the flipped faces would meet at 136 degrees
+    x[:4] = [[1.9, 0, 0], [2, -1, 0.25], [2.1, 0, 0], [2, 1, 0.25]]
+    assert flip(x, faces)[1] == 0
+
+
+def test_a_frame_in_which_the_flipped_faces_fold_back_keeps_the_diagonal():
+    x, faces = rhombus_pyramid()
+    earlier = x.copy()
+    earlier[:4] = [[1.98, 0, 0], [2, -0.5, 0.49], [2.02, 0, 0], [2, 0.5, 0.49]]  # new crease 175
+    assert flip(x, faces, history=lambda ids: iter([earlier[ids], x[ids]]))[1] == 0
+
+
 def test_a_point_under_a_ridge_keeps_it():
     x, faces = rhombus_pyramid(lift=0.1)      # a shallow ridge along A-C
     assert flip(x, faces)[1] == 1
