@@ -154,7 +154,16 @@ class Level:
         else:
             critical = 2.0 * np.sqrt(r.stiffness * r.mass)
             damping = critical if r.integrator != "euler" else min(critical, r.mass / dt)
-        return cls(topo=topo, obstacles=obstacles, foil_spacing=mean_edge, around=vertex_faces(topo),
-                   edge_faces=edge_face_pairs(face_edge_index(topo), len(topo.edges)),
-                   pressure=r.pressure / (PRESSURE_LENGTH * max(cloud.spacing, mean_edge)), dt=dt,
-                   damping=damping, cfl=cfl)
+        level = cls(topo=topo, obstacles=obstacles, foil_spacing=mean_edge,
+                    pressure=r.pressure / (PRESSURE_LENGTH * max(cloud.spacing, mean_edge)), dt=dt,
+                    damping=damping, cfl=cfl)
+        level.set_topology(topo)
+        return level
+
+    def set_topology(self, topo: Topology) -> None:
+        """Faces for this level, with the tables derived from them (the edge flips at the end
+        change the faces, not the vertices)."""
+        self.topo = topo
+        self.around = vertex_faces(topo)
+        self.edge_faces = edge_face_pairs(face_edge_index(topo), len(topo.edges))
+        self.stiffness_matrix = None

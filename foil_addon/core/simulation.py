@@ -19,8 +19,8 @@ from .crossings import CLOSE_EDGES, close_face_pairs, crossing_guard
 from .folds import fold_guard
 from .levels import Level, plan_levels, resolve_params
 from .intersect import has_self_intersection
-from .mesh import (Topology, edge_face_pairs, edge_lengths, enclosed_volume, face_edge_index,
-                   subdivide_midpoint, vertex_normals)
+from .mesh import (Topology, edge_lengths, enclosed_volume, face_normals_areas, subdivide_midpoint,
+                   vertex_normals)
 from .quality import triangle_min_angles
 from .params import FoilParams
 from .result import STAT_KEYS, WrapResult
@@ -265,9 +265,7 @@ class FoilSimulation:
         sheets of foil facing each other, where a final edge flip could make some recorded frame
         cross itself."""
         faces = self.level.topo.faces[close]                  # (k, 2, 3)
-        a, b, c = (x[faces[..., k]] for k in range(3))
-        normal = np.cross(b - a, c - a)
-        normal /= np.maximum(np.linalg.norm(normal, axis=-1, keepdims=True), 1e-300)
+        normal = face_normals_areas(x, faces.reshape(-1, 3))[0].reshape(-1, 2, 3)
         apart = np.einsum("ij,ij->i", normal[:, 0], normal[:, 1]) < -contact.SAME_SHEET_COS
         self._crowded[faces[apart].ravel()] = True
 
@@ -383,10 +381,7 @@ class FoilSimulation:
                                              self._history, near_crowd)
         if made == 0 or has_self_intersection(self.x, faces):
             return
-        lvl.topo = Topology.from_faces(faces, len(self.x))
-        lvl.around = contact.vertex_faces(lvl.topo)
-        lvl.edge_faces = edge_face_pairs(face_edge_index(lvl.topo), len(lvl.topo.edges))
-        lvl.stiffness_matrix = None
+        lvl.set_topology(Topology.from_faces(faces, len(self.x)))
         self.flips = made
 
     def _history(self, ids: np.ndarray):
