@@ -48,9 +48,9 @@ CLOUDS = [
     CloudSpec("star_prism", "analytic:star_prism", tags=("20k",)),
     CloudSpec("torus", "analytic:torus", tags=("2k-noisy", "20k")),
     CloudSpec("bunny", "model:stanford-bunny", tags=("2k-noisy", "20k", "200k")),
-    CloudSpec("spot", "model:spot"),
+    CloudSpec("spot", "model:spot", tags=("20k-models",)),
     CloudSpec("fandisk", "model:fandisk", tags=("2k-noisy", "20k")),
-    CloudSpec("suzanne", "model:suzanne"),
+    CloudSpec("suzanne", "model:suzanne", tags=("20k-models",)),
 ]
 
 ALL_METHODS = ("foil", "cgal_wrap_2x", "cgal_wrap_4x", "o3d_poisson", "o3d_bpa", "o3d_alpha",
@@ -84,6 +84,8 @@ class Tier:
 # the foil, CGAL (alpha 4d: 2d takes over a minute there), Open3D's Poisson and the hull.
 # Within a tier the peers run first (their cost is known), then the foil on the same clouds with its own
 # budget, so a slow foil can neither crowd the peers out nor run past the 20 minutes.
+# The other two models (spot, Suzanne) also run at 20k, with the foil and CGAL 4d only (about 90 s
+# of foil): the core issue's targets are stated for every model at 20,000 points.
 # The foil on the 200k bunny (about 10 minutes alone) and its scaling series (about 7 minutes) cannot
 # fit: they run with --all (the series alone: report.SCALING_COMMAND), and the default run gives their time to the foil's 20k clouds (40-90 s
 # each), so that the 20k comparison covers every cloud.
@@ -92,6 +94,7 @@ TIERS = (
     Tier("2k-noisy", 2_000, 0.005, ALL_METHODS, 35, 30, tag="2k-noisy"),
     Tier("20k", 20_000, 0.0, ("foil", "cgal_wrap_2x", "cgal_wrap_4x", "o3d_poisson", "o3d_bpa", "hull"),
          190, 350, tag="20k"),
+    Tier("20k-models", 20_000, 0.0, ("foil", "cgal_wrap_4x"), 15, 110, tag="20k-models"),
     Tier("200k", 200_000, 0.0, ("hull", "cgal_wrap_4x", "o3d_poisson"), 80, 0, tag="200k"),
 )
 METRICS_BUDGET_S = 400  # the figures of every mesh, two at a time (untimed), after the timed runs

@@ -315,7 +315,8 @@ def summary_table(results) -> str:
 TIER_NOTES = {
     "default": "The default run is budgeted to finish in under 20 minutes on this 2-core machine "
                "(`TIERS` in bench/cases.py): every cloud and every method at 2,000 points; fewer clouds "
-               "and one method per family at 20,000; the bunny with CGAL (alpha 4d), Open3D Poisson "
+               "and one method per family at 20,000 (spot and Suzanne there with the foil and CGAL "
+               "4d only); the bunny with CGAL (alpha 4d), Open3D Poisson "
                "and the convex hull at 200,000 (the foil there, about 10 minutes, and its scaling "
                "series, about 7, run with `--all`). Each tier may start runs until its "
                "cumulative budget has passed; a run not started in time is listed as 'not run'. "
