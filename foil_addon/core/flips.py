@@ -15,10 +15,12 @@ only where
 - in every recorded frame the two new triangles face the way the old pair does, and neither
   pair is folded sharper than FRAME_DIHEDRAL: the whole history is drawn with the final faces
   (one mesh, one shape key per frame), so no frame may fold where it did not;
-- no other sheet of foil came near the quad in any frame (the caller's ``crowded`` vertices):
-  there a frame could cross itself where the tetrahedron meets the other sheet, and testing
-  every frame exactly costs more than the whole flip pass;
-- the new faces cross no other face of the final foil (exact test).
+- the new faces cross no other face of the final foil (exact test);
+- where another sheet of foil came near the quad at some step (the caller's ``crowded``
+  vertices), a frame could cross itself where the tetrahedron meets that sheet: those flips
+  wait for a last pass in which the new faces are also tested exactly, in every recorded frame,
+  against the faces of other sheets there. That costs a test per frame, so it is kept for the
+  pairs among the worst CROWDED_WORST percent of triangles, which set the 5th percentile.
 
 Flips go in rounds of edges that share no face, the largest gains first.
 """
@@ -38,6 +40,9 @@ FRAME_DIHEDRAL = 90.0  # degrees between them in any recorded frame
 MIN_GAIN = 0.1         # degrees a flip must add to the pair's smaller minimum angle
 MAX_ROUNDS = 20
 SEARCH_CHUNK = 4096  # quads per neighbour search for cloud points
+
+CROWDED_ROUNDS = 1   # rounds of the last pass (each tests every frame exactly), for pairs
+CROWDED_WORST = 10.0  # among this percentile of the foil's worst triangles only
 
 History = Callable[[np.ndarray], Iterable[np.ndarray]]
 """Given vertex ids (u,), yields their positions (u, 3) in each recorded frame."""
@@ -154,46 +159,95 @@ def improve_by_flips(x: np.ndarray, faces: np.ndarray, points: np.ndarray, tree:
                      crowded: np.ndarray | None = None) -> tuple[np.ndarray, int]:
     """Faces of the foil ``x`` with diagonals flipped where that raises the worst angles, and
     the number of flips made. ``tree`` is a k-d tree of the cloud ``points``; ``crowded`` (n,)
-    marks vertices whose quads must keep their diagonal (where another sheet of foil came close
-    in some frame). Each round's new faces are tested against the final foil: a flip whose faces
-    would cross another is taken back and not tried again."""
+    marks vertices where another sheet of foil came close at some step: their quads are flipped
+    only in a last pass that tests the new faces in every frame of ``history`` exactly. Each
+    round's new faces are tested against the final foil: a flip whose faces would cross another
+    is taken back and not tried again."""
     faces = np.array(faces, dtype=np.int64, copy=True)
-    n, made = len(x), 0
+    n = len(x)
     crowded = np.zeros(n, dtype=bool) if crowded is None else crowded
     refused = np.zeros(0, dtype=np.int64)     # keys of edges whose flip crossed the foil
-    for _ in range(MAX_ROUNDS):
-        quads = Quads.of(faces, n)
-        new_keys = np.minimum(quads.c1, quads.c2) * n + np.maximum(quads.c1, quads.c2)
-        fresh = (quads.c1 != quads.c2) & ~np.isin(quads.keys, refused)
-        fresh &= ~(crowded[quads.p] | crowded[quads.q] | crowded[quads.c1] | crowded[quads.c2])
-        fresh &= quads.keys[np.minimum(np.searchsorted(quads.keys, new_keys),     # not an edge yet
-                                       len(quads.keys) - 1)] != new_keys
-        rows = np.flatnonzero(fresh)
-        rows = rows[_keeps_facing(*(x[a[rows]] for a in quads[:4]), MAX_DIHEDRAL)]
-        gain = _gain(x, quads.take(rows))
-        rows, gain = rows[gain > MIN_GAIN], gain[gain > MIN_GAIN]
-        keep = ~_exposes(x, quads.take(rows), tree, points, allowance)
-        rows, gain = rows[keep], gain[keep]
-        if len(rows):
-            corners = np.concatenate([a[rows] for a in quads[:4]])
-            ok = np.ones(len(rows), dtype=bool)
-            for frame in history(corners):
-                ok &= _keeps_facing(*frame.reshape(4, len(rows), 3), FRAME_DIHEDRAL)
-            rows, gain = rows[ok], gain[ok]
-        if len(rows) == 0:
+
+    made = 0
+    for near_crowd, rounds in ((False, MAX_ROUNDS), (True, CROWDED_ROUNDS)):
+        if near_crowd and not crowded.any():
             break
-        chosen = quads.take(rows[_independent(quads.take(rows), gain, len(faces), n)])
-        old1, old2 = faces[chosen.f1], faces[chosen.f2]
-        faces[chosen.f1], faces[chosen.f2] = chosen.flipped()
-        live = np.ones(len(chosen.p), dtype=bool)
-        while live.any():      # taking a flip back can expose its old faces to a new one
-            ids = np.flatnonzero(live)
-            crossed = crossing_faces(x, faces, np.concatenate([chosen.f1[ids], chosen.f2[ids]]))
-            bad = ids[crossed.reshape(2, -1).any(axis=0)]
-            if len(bad) == 0:
+        crossing = _crossing_in_frames(x, history, crowded) if near_crowd else \
+            (lambda faces, changed: crossing_faces(x, faces, changed))
+        for _ in range(rounds):
+            chosen = _candidates(x, faces, points, tree, allowance, history, crowded, near_crowd,
+                                 refused)
+            if chosen is None:
                 break
-            faces[chosen.f1[bad]], faces[chosen.f2[bad]] = old1[bad], old2[bad]
-            live[bad] = False
-            refused = np.concatenate([refused, chosen.keys[bad]])
-        made += int(live.sum())
+            live, crossed_keys = _flip_unless_crossing(faces, chosen, crossing)
+            refused = np.concatenate([refused, crossed_keys])
+            made += live
     return faces, made
+
+
+def _candidates(x, faces, points, tree, allowance, history, crowded, near_crowd, refused):
+    """The independent flips worth making (None if there are none): away from ``crowded``
+    vertices, or (``near_crowd``) only those touching them."""
+    n = len(x)
+    quads = Quads.of(faces, n)
+    new_keys = np.minimum(quads.c1, quads.c2) * n + np.maximum(quads.c1, quads.c2)
+    fresh = (quads.c1 != quads.c2) & ~np.isin(quads.keys, refused)
+    touches = crowded[quads.p] | crowded[quads.q] | crowded[quads.c1] | crowded[quads.c2]
+    fresh &= touches if near_crowd else ~touches
+    fresh &= quads.keys[np.minimum(np.searchsorted(quads.keys, new_keys),     # not an edge yet
+                                   len(quads.keys) - 1)] != new_keys
+    if near_crowd:
+        angles = triangle_min_angles(x, faces)
+        fresh &= np.minimum(angles[quads.f1], angles[quads.f2]) <= np.percentile(angles,
+                                                                                CROWDED_WORST)
+    rows = np.flatnonzero(fresh)
+    rows = rows[_keeps_facing(*(x[a[rows]] for a in quads[:4]), MAX_DIHEDRAL)]
+    gain = _gain(x, quads.take(rows))
+    rows, gain = rows[gain > MIN_GAIN], gain[gain > MIN_GAIN]
+    keep = ~_exposes(x, quads.take(rows), tree, points, allowance)
+    rows, gain = rows[keep], gain[keep]
+    if len(rows):
+        corners = np.concatenate([a[rows] for a in quads[:4]])
+        ok = np.ones(len(rows), dtype=bool)
+        for frame in history(corners):
+            ok &= _keeps_facing(*frame.reshape(4, len(rows), 3), FRAME_DIHEDRAL)
+        rows, gain = rows[ok], gain[ok]
+    if len(rows) == 0:
+        return None
+    return quads.take(rows[_independent(quads.take(rows), gain, len(faces), n)])
+
+
+def _crossing_in_frames(x, history: History, crowded: np.ndarray):
+    """``crossing(faces, changed)`` for flips near crowded vertices: whether each changed face
+    crosses another face of the final foil ``x``, or, in any recorded frame, a face of another
+    sheet: one with a crowded corner (where the other sheet came close) and no corner in common
+    (folds next to a flip are what ``_keeps_facing`` bounds in every frame, here as anywhere)."""
+    def crossing(faces, changed):
+        hit = crossing_faces(x, faces, changed)
+        zone = np.union1d(np.flatnonzero(crowded[faces].any(axis=1)), changed)
+        ids, local = np.unique(faces[zone], return_inverse=True)
+        sub, mine = local.reshape(-1, 3), np.searchsorted(zone, changed)
+        for frame in history(ids):
+            hit |= crossing_faces(frame, sub, mine, apart=True)
+        return hit
+    return crossing
+
+
+def _flip_unless_crossing(faces, chosen: Quads, crossing) -> tuple[int, np.ndarray]:
+    """Flip ``chosen`` in ``faces`` (in place), then take back every flip whose new faces
+    ``crossing(faces, changed)`` finds crossing. Returns how many flips stayed and the keys of
+    those taken back."""
+    old1, old2 = faces[chosen.f1], faces[chosen.f2]
+    faces[chosen.f1], faces[chosen.f2] = chosen.flipped()
+    live = np.ones(len(chosen.p), dtype=bool)
+    taken_back = np.zeros(0, dtype=np.int64)
+    while live.any():      # taking a flip back can expose its old faces to a new one
+        ids = np.flatnonzero(live)
+        changed = np.concatenate([chosen.f1[ids], chosen.f2[ids]])
+        bad = ids[crossing(faces, changed).reshape(2, -1).any(axis=0)]
+        if len(bad) == 0:
+            break
+        faces[chosen.f1[bad]], faces[chosen.f2[bad]] = old1[bad], old2[bad]
+        live[bad] = False
+        taken_back = np.concatenate([taken_back, chosen.keys[bad]])
+    return int(live.sum()), taken_back

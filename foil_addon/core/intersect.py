@@ -181,8 +181,9 @@ def intersecting_faces(V, F) -> np.ndarray:
     return mask
 
 
-def crossing_faces(V, F, faces: np.ndarray) -> np.ndarray:
-    """(len(faces),) bool: which of ``faces`` intersect some other face of the mesh (exact).
+def crossing_faces(V, F, faces: np.ndarray, apart: bool = False) -> np.ndarray:
+    """(len(faces),) bool: which of ``faces`` intersect some other face of the mesh (exact);
+    with ``apart``, only faces that share no vertex with them are looked at.
 
     For a few changed faces of a mesh otherwise known to be free of self-intersection: their boxes
     are compared with every face's, not every pair of the mesh's. Both sides are grouped by box
@@ -205,6 +206,8 @@ def crossing_faces(V, F, faces: np.ndarray) -> np.ndarray:
             i, j = near["i"], others[near["j"]]
             f = mine[i]
             keep = (f != j) & (lo[f] <= hi[j]).all(axis=1) & (lo[j] <= hi[f]).all(axis=1)
+            if apart:
+                keep &= ~(F[f][:, :, None] == F[j][:, None, :]).any(axis=(1, 2))
             i, f, j = i[keep], f[keep], j[keep]
             for s in range(0, len(i), _CHUNK):
                 pairs = np.stack([f[s:s + _CHUNK], j[s:s + _CHUNK]], axis=1)

@@ -125,13 +125,40 @@ def test_a_flip_that_would_cut_through_another_sheet_is_taken_back():
     np.testing.assert_array_equal(new, both_faces)
 
 
-def test_a_crowded_corner_keeps_its_quad():
-    x, faces = rhombus_pyramid()
-    crowded = np.zeros(len(x), dtype=bool)
-    crowded[3] = True                          # D: another sheet came near it once
+def small_tet(dz, offset):
+    """A small closed tetrahedron around (2, 0, dz), its vertices numbered from ``offset``."""
+    tet = np.array([[1.98, -0.02, -0.02], [2.02, -0.02, -0.02], [2.0, 0.02, -0.02],
+                    [2.0, 0.0, 0.03]]) + [0.0, 0.0, dz]
+    return tet, np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]]) + offset
+
+
+def test_a_crowded_quad_flips_only_if_no_recorded_frame_would_cross():
+    """Near a crowded corner (another sheet came close at some step) the flip waits for the last
+    pass, which tests the new faces in every frame: here an inner sheet lay right under the ridge
+    in one frame (the flipped top would cut it there) and deep below in the final foil."""
+    x, faces = rhombus_pyramid(lift=0.1)
+    final_tet, tet_faces = small_tet(-0.4, len(x))
+    final, both = np.vstack([x, final_tet]), np.vstack([faces, tet_faces])
     points = np.zeros((0, 3))
-    new, made = flips.improve_by_flips(x, faces, points, cKDTree(points), 1e-6, no_history, crowded)
+    crowded = np.zeros(len(final), dtype=bool)
+    crowded[[3, 5, 6, 7, 8]] = True            # D and the inner sheet: they came close
+
+    def history(*tet_heights):
+        frames = [np.vstack([x, small_tet(dz, 0)[0]]) for dz in tet_heights]
+        return lambda ids: (frame[ids] for frame in frames)
+
+    def run(hist, crowd):
+        return flips.improve_by_flips(final, both, points, cKDTree(points), 1e-6, hist, crowd)
+
+    assert not quality.has_self_intersection(final, both)
+    new, made = run(history(-0.4, 0.0), crowded)
     assert made == 0
+    np.testing.assert_array_equal(new, both)
+    new, made = run(history(-0.4, -0.3), crowded)      # every frame clear of the new faces
+    assert made == 1 and (1, 3) in edges(new)
+    assert not quality.has_self_intersection(final, new)
+    # away from crowded corners the frames are not tested exactly: the same flip goes through
+    assert run(history(-0.4, 0.0), None)[1] == 1
 
 
 @pytest.fixture(scope="module")
