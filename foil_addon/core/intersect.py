@@ -91,10 +91,15 @@ def _shrunk(T: np.ndarray, amount: float = 1e-6) -> np.ndarray:
     return T + amount * (T.mean(axis=1, keepdims=True) - T)
 
 
+def _corner_matches(Fi: np.ndarray, Fj: np.ndarray) -> np.ndarray:
+    """(k, 3, 3) bool: corner a of face i is corner b of face j, for each pair of rows."""
+    return Fi[:, :, None] == Fj[:, None, :]
+
+
 def pairs_intersect(V: np.ndarray, F: np.ndarray, pairs: np.ndarray) -> np.ndarray:
     """Exact verdict for each candidate pair, taking shared vertices into account."""
     Fi, Fj = F[pairs[:, 0]], F[pairs[:, 1]]
-    eq = Fi[:, :, None] == Fj[:, None, :]
+    eq = _corner_matches(Fi, Fj)
     in_j = eq.any(axis=2)  # vertex k of face i is also in face j
     in_i = eq.any(axis=1)
     shared = in_j.sum(axis=1)
@@ -207,7 +212,7 @@ def crossing_faces(V, F, faces: np.ndarray, apart: bool = False) -> np.ndarray:
             f = mine[i]
             keep = (f != j) & (lo[f] <= hi[j]).all(axis=1) & (lo[j] <= hi[f]).all(axis=1)
             if apart:
-                keep &= ~(F[f][:, :, None] == F[j][:, None, :]).any(axis=(1, 2))
+                keep &= ~_corner_matches(F[f], F[j]).any(axis=(1, 2))
             i, f, j = i[keep], f[keep], j[keep]
             for s in range(0, len(i), _CHUNK):
                 pairs = np.stack([f[s:s + _CHUNK], j[s:s + _CHUNK]], axis=1)
