@@ -27,12 +27,13 @@ Flips go in rounds of edges that share no face, the largest gains first.
 
 from __future__ import annotations
 
+import itertools
 from typing import Callable, Iterable, NamedTuple
 
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .intersect import crossing_faces
+from .intersect import crossing_faces, crossing_faces_in_frames
 from .quality import triangle_min_angles
 
 MAX_DIHEDRAL = 30.0    # degrees between the two faces' normals in the final foil
@@ -46,6 +47,10 @@ CROWDED_WORST = 10.0  # among this percentile of the foil's worst triangles only
 
 History = Callable[[np.ndarray], Iterable[np.ndarray]]
 """Given vertex ids (u,), yields their positions (u, 3) in each recorded frame."""
+Supports = Callable[[np.ndarray], list]
+"""Given vertex ids (u,), for each recorded frame: the (u, w) vertices of that frame's coarser
+mesh (-1 padded) that make up each id's position, one array shared by the frames of a level, or
+None for frames of the final topology."""
 
 
 class Quads(NamedTuple):
@@ -156,11 +161,13 @@ def _independent(quads: Quads, gain: np.ndarray, n_faces: int, n: int) -> np.nda
 
 def improve_by_flips(x: np.ndarray, faces: np.ndarray, points: np.ndarray, tree: cKDTree,
                      allowance: float, history: History,
-                     crowded: np.ndarray | None = None) -> tuple[np.ndarray, int]:
+                     crowded: np.ndarray | None = None,
+                     supports: Supports | None = None) -> tuple[np.ndarray, int]:
     """Faces of the foil ``x`` with diagonals flipped where that raises the worst angles, and
     the number of flips made. ``tree`` is a k-d tree of the cloud ``points``; ``crowded`` (n,)
     marks vertices where another sheet of foil came close at some step: their quads are flipped
-    only in a last pass that tests the new faces in every frame of ``history`` exactly. Each
+    only in a last pass that tests the new faces in every frame of ``history`` exactly (except
+    in frames of a coarser mesh where ``supports`` puts the quad inside one face). Each
     round's new faces are tested against the final foil: a flip whose faces would cross another
     is taken back and not tried again."""
     faces = np.array(faces, dtype=np.int64, copy=True)
@@ -172,7 +179,7 @@ def improve_by_flips(x: np.ndarray, faces: np.ndarray, points: np.ndarray, tree:
     for near_crowd, rounds in ((False, MAX_ROUNDS), (True, CROWDED_ROUNDS)):
         if near_crowd and not crowded.any():
             break
-        crossing = _crossing_in_frames(x, history, crowded) if near_crowd else \
+        crossing = _crossing_in_frames(x, history, crowded, supports) if near_crowd else \
             (lambda faces, changed: crossing_faces(x, faces, changed))
         for _ in range(rounds):
             chosen = _candidates(x, faces, points, tree, allowance, history, crowded, near_crowd,
@@ -217,20 +224,45 @@ def _candidates(x, faces, points, tree, allowance, history, crowded, near_crowd,
     return quads.take(rows[_independent(quads.take(rows), gain, len(faces), n)])
 
 
-def _crossing_in_frames(x, history: History, crowded: np.ndarray):
+def _crossing_in_frames(x, history: History, crowded: np.ndarray, supports: Supports | None):
     """``crossing(faces, changed)`` for flips near crowded vertices: whether each changed face
     crosses another face of the final foil ``x``, or, in any recorded frame, a face of another
     sheet: one with a crowded corner (where the other sheet came close) and no corner in common
-    (folds next to a flip are what ``_keeps_facing`` bounds in every frame, here as anywhere)."""
+    (folds next to a flip are what ``_keeps_facing`` bounds in every frame, here as anywhere).
+    ``changed`` holds the first new face of each flip, then the second ones, in the same order."""
     def crossing(faces, changed):
         hit = crossing_faces(x, faces, changed)
         zone = np.union1d(np.flatnonzero(crowded[faces].any(axis=1)), changed)
         ids, local = np.unique(faces[zone], return_inverse=True)
         sub, mine = local.reshape(-1, 3), np.searchsorted(zone, changed)
-        for frame in history(ids):
-            hit |= crossing_faces(frame, sub, mine, apart=True)
+        per_frame = supports(ids) if supports is not None else itertools.repeat(None)
+        for support, frames in _by_level(per_frame, history(ids)):
+            test = np.ones(len(mine), dtype=bool) if support is None else \
+                ~_inside_one_face(support, sub[mine])
+            hit[test] |= crossing_faces_in_frames(frames, sub, mine[test], apart=True)
         return hit
     return crossing
+
+
+def _by_level(supports: Iterable, frames: Iterable[np.ndarray]):
+    """(support, frames) for each run of consecutive frames that share one support array."""
+    for _, run in itertools.groupby(zip(supports, frames), key=lambda pair: id(pair[0])):
+        support, first = next(run)
+        yield support, itertools.chain([first], (frame for _, frame in run))
+
+
+def _inside_one_face(support: np.ndarray, new_faces: np.ndarray) -> np.ndarray:
+    """Which of the new faces (first faces of the flips, then second ones) belong to a quad whose
+    four corners lie in one face of a coarser frame: there both new triangles cover the same
+    piece of that face as the old pair, which a valid frame keeps clear of every other face.
+    (Each old face lies in one coarser face and is not degenerate in any frame, so its corners
+    there are made of that face's three vertices; a quad made of three in all is inside it.)"""
+    half = len(new_faces) // 2
+    ids = np.sort(np.concatenate([support[new_faces[:half]], support[new_faces[half:]]],
+                                 axis=1).reshape(half, -1), axis=1)
+    distinct = (ids >= 0) & np.concatenate([np.ones((half, 1), dtype=bool),
+                                            ids[:, 1:] != ids[:, :-1]], axis=1)
+    return np.tile(distinct.sum(axis=1) == 3, 2)
 
 
 def _flip_unless_crossing(faces, chosen: Quads, crossing) -> tuple[int, np.ndarray]:

@@ -9,6 +9,9 @@ not merged, so an unwelded mesh reports its seams: weld first.
 
 from __future__ import annotations
 
+import itertools
+from typing import Iterable
+
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -186,22 +189,14 @@ def intersecting_faces(V, F) -> np.ndarray:
     return mask
 
 
-def crossing_faces(V, F, faces: np.ndarray, apart: bool = False) -> np.ndarray:
-    """(len(faces),) bool: which of ``faces`` intersect some other face of the mesh (exact);
-    with ``apart``, only faces that share no vertex with them are looked at.
-
-    For a few changed faces of a mesh otherwise known to be free of self-intersection: their boxes
-    are compared with every face's, not every pair of the mesh's. Both sides are grouped by box
-    size, as in ``candidate_chunks``, so that a few big faces do not widen every search."""
-    V = np.asarray(V, dtype=np.float64)
-    faces = np.asarray(faces, dtype=np.int64)
-    T = V[F]
-    lo, hi = T.min(axis=1), T.max(axis=1)
+def _box_candidates(lo, hi, F, faces, apart):
+    """Pairs (rows into ``faces``, other face) whose closed boxes ``lo``/``hi`` overlap, other
+    than a face with itself; with ``apart``, only other faces sharing no vertex. Both sides are
+    grouped by box size, as in ``candidate_chunks``, so that a few big faces do not widen every
+    search."""
     centre, half = (lo + hi) / 2, ((hi - lo) / 2).max(axis=1)
-    hit = np.zeros(len(faces), dtype=bool)
-    if len(faces) == 0:
-        return hit
     every = [(b, cKDTree(centre[b]), half[b].max()) for b in _size_bins(half)]
+    found_rows, found_others = [np.zeros(0, dtype=np.int64)], [np.zeros(0, dtype=np.int64)]
     for rows in _size_bins(half[faces]):
         mine = faces[rows]
         tree = cKDTree(centre[mine])
@@ -213,8 +208,50 @@ def crossing_faces(V, F, faces: np.ndarray, apart: bool = False) -> np.ndarray:
             keep = (f != j) & (lo[f] <= hi[j]).all(axis=1) & (lo[j] <= hi[f]).all(axis=1)
             if apart:
                 keep &= ~_corner_matches(F[f], F[j]).any(axis=(1, 2))
-            i, f, j = i[keep], f[keep], j[keep]
-            for s in range(0, len(i), _CHUNK):
-                pairs = np.stack([f[s:s + _CHUNK], j[s:s + _CHUNK]], axis=1)
-                hit[rows[i[s:s + _CHUNK][pairs_intersect(V, F, pairs)]]] = True
+            found_rows.append(rows[i[keep]])
+            found_others.append(j[keep])
+    return np.concatenate(found_rows), np.concatenate(found_others)
+
+
+def _hits(V, F, faces, rows, others, hit) -> None:
+    """Mark (in place) ``hit[rows]`` where face ``faces[rows]`` meets face ``others`` (exact)."""
+    for s in range(0, len(rows), _CHUNK):
+        pairs = np.stack([faces[rows[s:s + _CHUNK]], others[s:s + _CHUNK]], axis=1)
+        hit[rows[s:s + _CHUNK][pairs_intersect(V, F, pairs)]] = True
+
+
+def crossing_faces(V, F, faces: np.ndarray, apart: bool = False) -> np.ndarray:
+    """(len(faces),) bool: which of ``faces`` intersect some other face of the mesh (exact);
+    with ``apart``, only faces that share no vertex with them are looked at.
+
+    For a few changed faces of a mesh otherwise known to be free of self-intersection: their boxes
+    are compared with every face's, not every pair of the mesh's."""
+    return crossing_faces_in_frames([V], F, faces, apart)
+
+
+def crossing_faces_in_frames(frames: Iterable[np.ndarray], F, faces: np.ndarray,
+                             apart: bool = False, window: int = 8) -> np.ndarray:
+    """``crossing_faces`` in any of ``frames`` (positions of the same mesh): which of ``faces``
+    intersect some other face in at least one of them.
+
+    Consecutive frames of a motion differ little, so the boxes are searched once per ``window``
+    frames, swept over them; each frame then tests only those candidates whose boxes overlap in
+    it, and a face found crossing is not tested again."""
+    F = np.asarray(F, dtype=np.int64)
+    faces = np.asarray(faces, dtype=np.int64)
+    hit = np.zeros(len(faces), dtype=bool)
+    frames = iter(frames)
+    while len(faces) and not hit.all():
+        batch = [np.asarray(V, dtype=np.float64) for V in itertools.islice(frames, window)]
+        if not batch:
+            break
+        boxes = [(T.min(axis=1), T.max(axis=1)) for T in (V[F] for V in batch)]
+        lo = np.minimum.reduce([b[0] for b in boxes])
+        hi = np.maximum.reduce([b[1] for b in boxes])
+        rows, others = _box_candidates(lo, hi, F, faces, apart)
+        for V, (lo, hi) in zip(batch, boxes):
+            open_ = ~hit[rows]
+            f, j = faces[rows], others
+            keep = open_ & (lo[f] <= hi[j]).all(axis=1) & (lo[j] <= hi[f]).all(axis=1)
+            _hits(V, F, faces, rows[keep], others[keep], hit)
     return hit

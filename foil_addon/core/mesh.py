@@ -149,3 +149,14 @@ def subdivide_midpoint(faces: np.ndarray, n_vertices: int) -> tuple[np.ndarray, 
     vals = np.concatenate([np.ones(n_vertices), np.full(2 * e, 0.5)])
     prolong = sp.csr_matrix((vals, (rows, cols)), shape=(n_vertices + e, n_vertices))
     return new_faces, prolong
+
+
+def row_columns(matrix: sp.csr_matrix) -> np.ndarray:
+    """(rows, w) column indices of each row's stored entries, -1 padded (w at least 3): for a
+    product of prolongations, the coarse vertices each fine vertex is made of."""
+    matrix = sp.csr_matrix(matrix)
+    counts = np.diff(matrix.indptr)
+    column = np.arange(matrix.nnz) - np.repeat(matrix.indptr[:-1], counts)
+    out = np.full((matrix.shape[0], max(3, int(counts.max(initial=0)))), -1, dtype=np.int64)
+    out[np.repeat(np.arange(matrix.shape[0]), counts), column] = matrix.indices
+    return out

@@ -19,8 +19,8 @@ from .crossings import CLOSE_EDGES, close_face_pairs, crossing_guard
 from .folds import fold_guard
 from .levels import Level, plan_levels, resolve_params
 from .intersect import has_self_intersection
-from .mesh import (Topology, edge_lengths, enclosed_volume, face_normals_areas, subdivide_midpoint,
-                   vertex_normals)
+from .mesh import (Topology, edge_lengths, enclosed_volume, face_normals_areas, row_columns,
+                   subdivide_midpoint, vertex_normals)
 from .quality import triangle_min_angles
 from .params import FoilParams
 from .result import STAT_KEYS, WrapResult
@@ -378,23 +378,37 @@ class FoilSimulation:
         near_crowd = self._crowded | ((lvl.topo.adjacency @ self._crowded.astype(float)) > 0)
         faces, made = flips.improve_by_flips(self.x, lvl.topo.faces, lvl.obstacles.real,
                                              lvl.obstacles.real_tree, ENCLOSURE_ALLOWANCE,
-                                             self._history, near_crowd)
+                                             self._history, near_crowd, self._supports)
         if made == 0 or has_self_intersection(self.x, faces):
             return
         lvl.set_topology(Topology.from_faces(faces, len(self.x)))
         self.flips = made
 
+    def _picks(self, ids: np.ndarray) -> dict[int, sp.csr_matrix]:
+        """For each recorded level, the sparse rows that give the current topology's vertices
+        ``ids`` from that level's vertices: the prolongations of the subdivisions since."""
+        picks = {}
+        for level in sorted({level for level, _ in self._frames}):
+            pick = sp.identity(len(self.x), format="csr")[ids]
+            for prolong in reversed(self._prolongations[level:]):
+                pick = pick @ prolong
+            picks[level] = pick.tocsr()
+        return picks
+
     def _history(self, ids: np.ndarray):
         """Positions of the current topology's vertices ``ids`` in each recorded frame: the
         frames of coarser levels through the prolongations of the subdivisions since (exact)."""
-        rows = {}
+        picks = self._picks(ids)
         for level, frame in self._frames:
-            if level not in rows:
-                pick = sp.identity(len(self.x), format="csr")[ids]
-                for prolong in reversed(self._prolongations[level:]):
-                    pick = pick @ prolong
-                rows[level] = pick
-            yield rows[level] @ frame.astype(np.float64)
+            yield picks[level] @ frame.astype(np.float64)
+
+    def _supports(self, ids: np.ndarray) -> list[np.ndarray | None]:
+        """For each recorded frame, the (u, 3) vertices of its level (-1 padded) that the
+        vertices ``ids`` are midpoint combinations of (the frame's face they lie in), or None
+        for frames of the current topology; one array per level, shared by its frames."""
+        supports = {level: None if level == self.level_index else row_columns(pick)
+                    for level, pick in self._picks(ids).items()}
+        return [supports[level] for level, _ in self._frames]
 
     # -- recording ------------------------------------------------------------------------------
     def _record(self, force: bool = False) -> None:

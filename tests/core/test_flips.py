@@ -3,6 +3,7 @@ folded."""
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
 from foil_addon.core import flips, quality
@@ -147,8 +148,19 @@ def test_a_crowded_quad_flips_only_if_no_recorded_frame_would_cross():
         frames = [np.vstack([x, small_tet(dz, 0)[0]]) for dz in tet_heights]
         return lambda ids: (frame[ids] for frame in frames)
 
-    def run(hist, crowd):
-        return flips.improve_by_flips(final, both, points, cKDTree(points), 1e-6, hist, crowd)
+    def run(hist, crowd, supports=None):
+        return flips.improve_by_flips(final, both, points, cKDTree(points), 1e-6, hist, crowd,
+                                      supports)
+
+    def coarse_first_frame(d_made_of):
+        """Supports saying the first frame is of a coarser mesh: A, B, C are its vertices 0-2
+        and D is made of ``d_made_of``; the final frame has the final topology."""
+        def supports(ids):
+            made_of = np.column_stack([100 + ids, np.full((len(ids), 2), -1)])
+            made_of[np.isin(ids, [0, 1, 2, 3])] = [[0, -1, -1], [1, -1, -1], [2, -1, -1],
+                                                   d_made_of]
+            return [made_of, None]
+        return supports
 
     assert not quality.has_self_intersection(final, both)
     new, made = run(history(-0.4, 0.0), crowded)
@@ -159,6 +171,11 @@ def test_a_crowded_quad_flips_only_if_no_recorded_frame_would_cross():
     assert not quality.has_self_intersection(final, new)
     # away from crowded corners the frames are not tested exactly: the same flip goes through
     assert run(history(-0.4, 0.0), None)[1] == 1
+    # nor in a frame of a coarser mesh where the quad lies inside one face (a valid frame keeps
+    # every other face clear of it); a quad across faces is tested there as in any frame
+    assert run(history(0.0, -0.4), crowded, coarse_first_frame([0, 2, -1]))[1] == 1
+    assert run(history(0.0, -0.4), crowded, coarse_first_frame([3, -1, -1]))[1] == 0
+    assert run(history(-0.4, 0.0), crowded, coarse_first_frame([0, 2, -1]))[1] == 0
 
 
 @pytest.fixture(scope="module")
@@ -204,3 +221,26 @@ def test_the_point_search_in_chunks_finds_what_one_search_finds(monkeypatch):
     monkeypatch.setattr(flips, "SEARCH_CHUNK", 7)
     chunked = flip(x, faces, points)
     np.testing.assert_array_equal(whole[0], chunked[0])
+
+
+def test_a_quad_inside_one_face_of_a_coarser_mesh_is_found_from_its_supports():
+    """Twice subdivided, an icosahedron's edges inside one of its faces have both their faces in
+    that face's plane; those across its edges do not. The supports (the coarse vertices each fine
+    vertex is made of) must tell them apart."""
+    from foil_addon.core.mesh import row_columns, subdivide_midpoint
+    from foil_addon.core.testshapes import icosphere
+    coarse, faces = icosphere(0)
+    pick = sp.identity(len(coarse), format="csr")
+    for _ in range(2):
+        faces, prolong = subdivide_midpoint(faces, pick.shape[0])
+        pick = prolong @ pick
+    x = pick @ coarse
+    support = row_columns(pick)
+    assert support.shape == (len(x), 3)
+    quads = flips.Quads.of(faces, len(x))
+    normal = np.cross(x[faces[:, 1]] - x[faces[:, 0]], x[faces[:, 2]] - x[faces[:, 0]])
+    normal /= np.linalg.norm(normal, axis=1)[:, None]
+    same_plane = np.einsum("ij,ij->i", normal[quads.f1], normal[quads.f2]) > 1 - 1e-9
+    inside = flips._inside_one_face(support, np.concatenate(quads.flipped()))
+    np.testing.assert_array_equal(inside, np.tile(same_plane, 2))
+    assert 0 < same_plane.mean() < 1

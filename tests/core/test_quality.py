@@ -306,6 +306,28 @@ def test_chunked_broad_phase_finds_the_same_pairs(monkeypatch):
     assert len(whole) > 20 and np.isin(len(F) - 1, whole)
 
 
+def test_crossing_faces_in_frames_is_every_frame_tested_alone():
+    """The windowed search (boxes swept over several frames) finds what testing each frame on
+    its own finds: the faces that cross in at least one frame, and no others."""
+    from foil_addon.core.intersect import crossing_faces, crossing_faces_in_frames
+    V, F = icosphere(3)
+    rng = np.random.default_rng(3)
+    frames = [V * (1 + 0.05 * k) for k in range(7)]
+    for k, spike in ((2, 0), (5, 40)):           # one vertex through the far side, in two frames
+        frames[k] = frames[k].copy()
+        frames[k][spike] *= -1.5
+    frames[6] = frames[6] + rng.normal(0, 0.02, V.shape)
+    faces = rng.choice(len(F), 120, replace=False)
+    alone = np.zeros(len(faces), dtype=bool)
+    for frame in frames:
+        alone |= crossing_faces(frame, F, faces)
+    assert alone.any() and not alone.all()
+    for window in (1, 3, 8):
+        assert np.array_equal(crossing_faces_in_frames(frames, F, faces, window=window), alone)
+    assert np.array_equal(crossing_faces(frames[2], F, np.arange(len(F))),
+                          intersecting_faces(frames[2], F))
+
+
 def test_crumpled_mesh_early_out():
     _, F = icosphere(4)
     V = np.random.default_rng(0).random((F.max() + 1, 3))  # every box overlaps many others
