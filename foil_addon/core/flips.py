@@ -180,7 +180,7 @@ def improve_by_flips(x: np.ndarray, faces: np.ndarray, points: np.ndarray, tree:
         if near_crowd and not crowded.any():
             break
         crossing = _crossing_in_frames(x, history, crowded, supports) if near_crowd else \
-            (lambda faces, changed: crossing_faces(x, faces, changed))
+            (lambda faces, changed, among=None: crossing_faces(x, faces, changed, others=among))
         for _ in range(rounds):
             chosen = _candidates(x, faces, points, tree, allowance, history, crowded, near_crowd,
                                  refused)
@@ -224,22 +224,34 @@ def _candidates(x, faces, points, tree, allowance, history, crowded, near_crowd,
     return quads.take(rows[_independent(quads.take(rows), gain, len(faces), n)])
 
 
+def _zone(faces, changed, among):
+    """The faces ``among`` with the ``changed`` ones, as a mesh of their own: its vertex ids
+    (into ``faces``' vertices), its faces (local ids), and the rows in it of ``changed`` and of
+    ``among``."""
+    zone = np.union1d(among, changed)
+    ids, local = np.unique(faces[zone], return_inverse=True)
+    return ids, local.reshape(-1, 3), np.searchsorted(zone, changed), np.searchsorted(zone, among)
+
+
 def _crossing_in_frames(x, history: History, crowded: np.ndarray, supports: Supports | None):
-    """``crossing(faces, changed)`` for flips near crowded vertices: whether each changed face
-    crosses another face of the final foil ``x``, or, in any recorded frame, a face of another
-    sheet: one with a crowded corner (where the other sheet came close) and no corner in common
-    (folds next to a flip are what ``_keeps_facing`` bounds in every frame, here as anywhere).
-    ``changed`` holds the first new face of each flip, then the second ones, in the same order."""
-    def crossing(faces, changed):
-        hit = crossing_faces(x, faces, changed)
-        zone = np.union1d(np.flatnonzero(crowded[faces].any(axis=1)), changed)
-        ids, local = np.unique(faces[zone], return_inverse=True)
-        sub, mine = local.reshape(-1, 3), np.searchsorted(zone, changed)
+    """``crossing(faces, changed, among)`` for flips near crowded vertices: whether each changed
+    face crosses another face of the final foil ``x``, or, in any recorded frame, a face of
+    another sheet: one with a crowded corner (where the other sheet came close) and no corner in
+    common (folds next to a flip are what ``_keeps_facing`` bounds in every frame, here as
+    anywhere); with ``among``, only those faces are looked at. ``changed`` holds the first new
+    face of each flip, then the second ones, in the same order."""
+    def crossing(faces, changed, among=None):
+        hit = crossing_faces(x, faces, changed, others=among)
+        other_sheets = crowded[faces].any(axis=1)
+        ids, sub, mine, others = _zone(faces, changed, np.flatnonzero(other_sheets)
+                                       if among is None else among[other_sheets[among]])
+        others = None if among is None else others
         per_frame = supports(ids) if supports is not None else itertools.repeat(None)
         for support, frames in _by_level(per_frame, history(ids)):
             test = np.ones(len(mine), dtype=bool) if support is None else \
                 ~_inside_one_face(support, sub[mine])
-            hit[test] |= crossing_faces_in_frames(frames, sub, mine[test], apart=True)
+            hit[test] |= crossing_faces_in_frames(frames, sub, mine[test], apart=True,
+                                                  others=others)
         return hit
     return crossing
 
@@ -267,19 +279,21 @@ def _inside_one_face(support: np.ndarray, new_faces: np.ndarray) -> np.ndarray:
 
 def _flip_unless_crossing(faces, chosen: Quads, crossing) -> tuple[int, np.ndarray]:
     """Flip ``chosen`` in ``faces`` (in place), then take back every flip whose new faces
-    ``crossing(faces, changed)`` finds crossing. Returns how many flips stayed and the keys of
-    those taken back."""
+    ``crossing(faces, changed, among)`` finds crossing. Returns how many flips stayed and the
+    keys of those taken back."""
     old1, old2 = faces[chosen.f1], faces[chosen.f2]
     faces[chosen.f1], faces[chosen.f2] = chosen.flipped()
     live = np.ones(len(chosen.p), dtype=bool)
     taken_back = np.zeros(0, dtype=np.int64)
-    while live.any():      # taking a flip back can expose its old faces to a new one
+    restored = None       # at first every face is looked at; then only those put back
+    while live.any():     # taking a flip back can expose its old faces to a new one
         ids = np.flatnonzero(live)
         changed = np.concatenate([chosen.f1[ids], chosen.f2[ids]])
-        bad = ids[crossing(faces, changed).reshape(2, -1).any(axis=0)]
+        bad = ids[crossing(faces, changed, restored).reshape(2, -1).any(axis=0)]
         if len(bad) == 0:
             break
         faces[chosen.f1[bad]], faces[chosen.f2[bad]] = old1[bad], old2[bad]
         live[bad] = False
         taken_back = np.concatenate([taken_back, chosen.keys[bad]])
+        restored = np.concatenate([chosen.f1[bad], chosen.f2[bad]])
     return int(live.sum()), taken_back

@@ -189,21 +189,25 @@ def intersecting_faces(V, F) -> np.ndarray:
     return mask
 
 
-def _box_candidates(lo, hi, F, faces, apart):
+def _box_candidates(lo, hi, F, faces, apart, others=None):
     """Pairs (rows into ``faces``, other face) whose closed boxes ``lo``/``hi`` overlap, other
-    than a face with itself; with ``apart``, only other faces sharing no vertex. Both sides are
-    grouped by box size, as in ``candidate_chunks``, so that a few big faces do not widen every
-    search."""
+    than a face with itself; with ``apart``, only other faces sharing no vertex; with ``others``,
+    only those faces. Both sides are grouped by box size, as in ``candidate_chunks``, so that a
+    few big faces do not widen every search."""
     centre, half = (lo + hi) / 2, ((hi - lo) / 2).max(axis=1)
-    every = [(b, cKDTree(centre[b]), half[b].max()) for b in _size_bins(half)]
+    others = np.arange(len(F)) if others is None else np.asarray(others, dtype=np.int64)
+    if len(others) == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    every = [(others[b], cKDTree(centre[others[b]]), half[others[b]].max())
+             for b in _size_bins(half[others])]
     found_rows, found_others = [np.zeros(0, dtype=np.int64)], [np.zeros(0, dtype=np.int64)]
     for rows in _size_bins(half[faces]):
         mine = faces[rows]
         tree = cKDTree(centre[mine])
-        for others, other_tree, other_half in every:
+        for near_faces, other_tree, other_half in every:
             near = tree.sparse_distance_matrix(other_tree, half[mine].max() + other_half,
                                                p=np.inf, output_type="ndarray")
-            i, j = near["i"], others[near["j"]]
+            i, j = near["i"], near_faces[near["j"]]
             f = mine[i]
             keep = (f != j) & (lo[f] <= hi[j]).all(axis=1) & (lo[j] <= hi[f]).all(axis=1)
             if apart:
@@ -220,17 +224,20 @@ def _hits(V, F, faces, rows, others, hit) -> None:
         hit[rows[s:s + _CHUNK][pairs_intersect(V, F, pairs)]] = True
 
 
-def crossing_faces(V, F, faces: np.ndarray, apart: bool = False) -> np.ndarray:
+def crossing_faces(V, F, faces: np.ndarray, apart: bool = False,
+                   others: np.ndarray | None = None) -> np.ndarray:
     """(len(faces),) bool: which of ``faces`` intersect some other face of the mesh (exact);
-    with ``apart``, only faces that share no vertex with them are looked at.
+    with ``apart``, only faces that share no vertex with them are looked at; with ``others``,
+    only those faces.
 
     For a few changed faces of a mesh otherwise known to be free of self-intersection: their boxes
     are compared with every face's, not every pair of the mesh's."""
-    return crossing_faces_in_frames([V], F, faces, apart)
+    return crossing_faces_in_frames([V], F, faces, apart, others)
 
 
 def crossing_faces_in_frames(frames: Iterable[np.ndarray], F, faces: np.ndarray,
-                             apart: bool = False, window: int = 8) -> np.ndarray:
+                             apart: bool = False, others: np.ndarray | None = None,
+                             window: int = 8) -> np.ndarray:
     """``crossing_faces`` in any of ``frames`` (positions of the same mesh): which of ``faces``
     intersect some other face in at least one of them.
 
@@ -242,16 +249,15 @@ def crossing_faces_in_frames(frames: Iterable[np.ndarray], F, faces: np.ndarray,
     hit = np.zeros(len(faces), dtype=bool)
     frames = iter(frames)
     while len(faces) and not hit.all():
-        batch = [np.asarray(V, dtype=np.float64) for V in itertools.islice(frames, window)]
-        if not batch:
+        boxes = [(V, T.min(axis=1), T.max(axis=1))
+                 for V, T in ((V, V[F]) for V in map(np.asarray, itertools.islice(frames, window)))]
+        if not boxes:
             break
-        boxes = [(T.min(axis=1), T.max(axis=1)) for T in (V[F] for V in batch)]
-        lo = np.minimum.reduce([b[0] for b in boxes])
-        hi = np.maximum.reduce([b[1] for b in boxes])
-        rows, others = _box_candidates(lo, hi, F, faces, apart)
-        for V, (lo, hi) in zip(batch, boxes):
-            open_ = ~hit[rows]
-            f, j = faces[rows], others
-            keep = open_ & (lo[f] <= hi[j]).all(axis=1) & (lo[j] <= hi[f]).all(axis=1)
-            _hits(V, F, faces, rows[keep], others[keep], hit)
+        swept_lo = np.minimum.reduce([lo for _, lo, _ in boxes])
+        swept_hi = np.maximum.reduce([hi for _, _, hi in boxes])
+        rows, near = _box_candidates(swept_lo, swept_hi, F, faces, apart, others)
+        for V, lo, hi in boxes:
+            f = faces[rows]
+            keep = ~hit[rows] & (lo[f] <= hi[near]).all(axis=1) & (lo[near] <= hi[f]).all(axis=1)
+            _hits(V, F, faces, rows[keep], near[keep], hit)
     return hit

@@ -326,6 +326,15 @@ def test_crossing_faces_in_frames_is_every_frame_tested_alone():
         assert np.array_equal(crossing_faces_in_frames(frames, F, faces, window=window), alone)
     assert np.array_equal(crossing_faces(frames[2], F, np.arange(len(F))),
                           intersecting_faces(frames[2], F))
+    # against some faces only: what testing every pair with them finds
+    from foil_addon.core.intersect import pairs_intersect
+    others = rng.choice(len(F), 300, replace=False)
+    pairs = np.array([(f, g) for f in faces for g in others if f != g])
+    brute = np.zeros(len(F), dtype=bool)
+    brute[pairs[pairs_intersect(frames[2], F, pairs), 0]] = True
+    restricted = crossing_faces(frames[2], F, faces, others=others)
+    assert np.array_equal(restricted, brute[faces])
+    assert 0 < restricted.sum() < crossing_faces(frames[2], F, faces).sum()
 
 
 def test_crumpled_mesh_early_out():
