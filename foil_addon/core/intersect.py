@@ -249,14 +249,14 @@ def crossing_faces_in_frames(frames: Iterable[np.ndarray], F, faces: np.ndarray,
     hit = np.zeros(len(faces), dtype=bool)
     frames = iter(frames)
     while len(faces) and not hit.all():
-        boxes = [(V, T.min(axis=1), T.max(axis=1))
-                 for V, T in ((V, V[F]) for V in map(np.asarray, itertools.islice(frames, window)))]
-        if not boxes:
+        batch = [np.asarray(V, dtype=np.float64) for V in itertools.islice(frames, window)]
+        if not batch:
             break
-        swept_lo = np.minimum.reduce([lo for _, lo, _ in boxes])
-        swept_hi = np.maximum.reduce([hi for _, _, hi in boxes])
+        boxes = [(T.min(axis=1), T.max(axis=1)) for T in (V[F] for V in batch)]
+        swept_lo = np.minimum.reduce([lo for lo, _ in boxes])
+        swept_hi = np.maximum.reduce([hi for _, hi in boxes])
         rows, near = _box_candidates(swept_lo, swept_hi, F, faces, apart, others)
-        for V, lo, hi in boxes:
+        for V, (lo, hi) in zip(batch, boxes):
             f = faces[rows]
             keep = ~hit[rows] & (lo[f] <= hi[near]).all(axis=1) & (lo[near] <= hi[f]).all(axis=1)
             _hits(V, F, faces, rows[keep], near[keep], hit)
