@@ -30,14 +30,19 @@ def _size_bins(h: np.ndarray) -> list[np.ndarray]:
     return [np.flatnonzero(level == b) for b in np.unique(level)]
 
 
+def _boxes_overlap(lo, hi, i, j) -> np.ndarray:
+    """Whether the closed boxes of faces ``i`` and ``j`` overlap, pair by pair."""
+    keep = np.empty(len(i), dtype=bool)
+    for s in range(0, len(i), 4 * _CHUNK):  # bounded temporaries
+        a, b = i[s:s + 4 * _CHUNK], j[s:s + 4 * _CHUNK]
+        keep[s:s + 4 * _CHUNK] = ((lo[a] <= hi[b]) & (lo[b] <= hi[a])).all(axis=1)
+    return keep
+
+
 def _overlapping(pairs, lo, hi):
     """Keep the pairs (sorted i < j) whose closed boxes overlap."""
     pairs = np.sort(pairs.astype(np.int64), axis=1)
-    keep = np.empty(len(pairs), dtype=bool)
-    for s in range(0, len(pairs), 4 * _CHUNK):  # bounded temporaries
-        i, j = pairs[s:s + 4 * _CHUNK, 0], pairs[s:s + 4 * _CHUNK, 1]
-        keep[s:s + 4 * _CHUNK] = ((lo[i] <= hi[j]) & (lo[j] <= hi[i])).all(axis=1)
-    return pairs[keep]
+    return pairs[_boxes_overlap(lo, hi, pairs[:, 0], pairs[:, 1])]
 
 
 def candidate_chunks(V: np.ndarray, F: np.ndarray, faces: np.ndarray | None = None):
@@ -209,7 +214,7 @@ def _box_candidates(lo, hi, F, faces, apart, others=None):
                                                p=np.inf, output_type="ndarray")
             i, j = near["i"], near_faces[near["j"]]
             f = mine[i]
-            keep = (f != j) & (lo[f] <= hi[j]).all(axis=1) & (lo[j] <= hi[f]).all(axis=1)
+            keep = (f != j) & _boxes_overlap(lo, hi, f, j)
             if apart:
                 keep &= ~_corner_matches(F[f], F[j]).any(axis=(1, 2))
             found_rows.append(rows[i[keep]])
@@ -257,7 +262,6 @@ def crossing_faces_in_frames(frames: Iterable[np.ndarray], F, faces: np.ndarray,
         swept_hi = np.maximum.reduce([hi for _, hi in boxes])
         rows, near = _box_candidates(swept_lo, swept_hi, F, faces, apart, others)
         for V, (lo, hi) in zip(batch, boxes):
-            f = faces[rows]
-            keep = ~hit[rows] & (lo[f] <= hi[near]).all(axis=1) & (lo[near] <= hi[f]).all(axis=1)
+            keep = ~hit[rows] & _boxes_overlap(lo, hi, faces[rows], near)
             _hits(V, F, faces, rows[keep], near[keep], hit)
     return hit
