@@ -24,7 +24,7 @@ import numpy as np
 from . import parallel
 from .distance import point_mesh_distance
 from .mesh import (Topology, edge_face_pairs, edge_lengths, face_edge_index, face_normals_areas,
-                   row_table)
+                   row_table, vertex_normals)
 
 GUARD_ROUNDS = 5    # stages of putting faces back (per point) before the whole step is undone
 MAX_GUARD_ROUNDS = 10  # rounds of tests in one guard, whatever the stages
@@ -34,6 +34,7 @@ DEEP_EDGES = 2.0    # deeper than this many foil edges, any part of the foil may
 GIVE_UP = 3         # whole steps undone in a row before the points to blame are let go
 SHEET_CANDIDATES = 6   # nearest foil vertices looked at for a second sheet (a foil has >= 12)
 SHEET_SLACK = 0.5      # foil edges: how much farther than the nearest a second sheet's vertex may be
+FOLDED_FAN_COS = 0.3   # a vertex with a face this far off its normal (~73 degrees) folds over
 
 
 def dot(u, v):
@@ -297,8 +298,9 @@ class Containment:
         self.nearest[ids] = start
         return found
 
-    def _test(self, x, ids):
+    def _test(self, x, ids, folded=None):
         """Signed depths of points ``ids`` and their closest faces; updates their nearest vertex.
+        ``folded``: ``_folded_fans(x)``, if known (a guard computes it once for its rounds).
 
         The nearest vertex comes from a k-d tree every time: a walk along the mesh from the last
         one is cheaper but stops on the wrong sheet where two sheets of foil are within an edge,
@@ -309,7 +311,8 @@ class Containment:
         gap, near = parallel.step_tree(x).query(p, k=SHEET_CANDIDATES,
                                                 workers=parallel.workers(len(p)))
         v = near[:, 0]
-        rows, second = self._second_sheet(v, gap, near)
+        folded = self._folded_fans(x) if folded is None else folded
+        rows, second = self._second_sheet(v, gap, near, folded)
         found = signed_depths(x, *self.level, np.concatenate([p, p[rows]]),
                               np.concatenate([v, second]))    # one pass for both sheets
         n = len(ids)
@@ -321,20 +324,33 @@ class Containment:
         self.nearest[ids] = v
         return Depths(depth, face)
 
-    def _second_sheet(self, v, gap, near):
+    def _second_sheet(self, v, gap, near, folded):
         """Points whose nearest vertices include one of another sheet, and that vertex.
 
         Where two sheets of foil are within an edge, the nearest vertex can lie on the sheet the
         point is not closest to, and the faces around it give the wrong side (the 2k Suzanne lost a
         point that way once ``attraction`` pressed the foil harder onto the cloud). A vertex among
         the nearest that is neither ``v`` nor its neighbour, and hardly farther, marks the other
-        sheet.
+        sheet. Where the foil folds over at ``v`` or at the second nearest vertex (a sharp ridge
+        or tent), the folded part undercuts ``v``'s faces: failing another sheet, the second
+        nearest vertex is searched there even as ``v``'s neighbour (a sparse star prism lost a
+        point beneath such a ridge once ``folds`` allowed creases of 134 degrees).
         """
         others = near[:, 1:]
-        apart = (self.ring[v][:, None, :] != others[:, :, None]).all(axis=2)
-        candidate = apart & (gap[:, 1:] <= gap[:, :1] + SHEET_SLACK * self.edge)
+        close = gap[:, 1:] <= gap[:, :1] + SHEET_SLACK * self.edge
+        candidate = close & (self.ring[v][:, None, :] != others[:, :, None]).all(axis=2)
+        candidate[:, 0] |= (~candidate.any(axis=1) & close[:, 0]
+                            & (folded[v] | folded[others[:, 0]]))
         rows = np.flatnonzero(candidate.any(axis=1))
         return rows, others[rows, np.argmax(candidate[rows], axis=1)]
+
+    def _folded_fans(self, x):
+        """(n,) vertices with a face more than FOLDED_FAN_COS off their normal."""
+        topo, around = self.level[0], self.level[1]
+        valid = around >= 0
+        faces = face_normals_areas(x, topo.faces)[0][np.where(valid, around, 0)]   # (n, d, 3)
+        off = dot(faces, vertex_normals(x, topo)[:, None, :])
+        return (valid & (off < FOLDED_FAN_COS)).any(axis=1)
 
     def guard(self, x_old: np.ndarray, x: np.ndarray, skip: np.ndarray,
               changed: np.ndarray | None = None) -> np.ndarray:
@@ -374,12 +390,14 @@ class Containment:
         # vertices near it were put back) starts at the first stage like any other.
         strikes = np.zeros(len(due), dtype=np.int64)
         again = np.arange(len(due))
+        folded = None    # from the step as proposed: put-backs only return towards x_old
         for _ in range(MAX_GUARD_ROUNDS):
             if len(again) == 0:
                 bad = np.zeros(0, dtype=bool)
                 break
             ids = due[again]
-            found = self._test(x, ids)
+            folded = self._folded_fans(x) if folded is None else folded
+            found = self._test(x, ids, folded)
             self.stamp[ids] = before[self.nearest[ids]]
             self.sweep_stamp[ids] = self.sweep
             self.depth[ids] = found.depth

@@ -5,6 +5,11 @@ vertices held back by the enclosure guard can all drive it. An exact self-inters
 few steps catches folds only after the fact (and costs a rollback), so every step is checked at
 its creases: where the step makes two adjacent faces meet at a sharper angle than ``FOLD_COS``, or
 turns a face over, the vertices of those faces keep their old positions.
+
+The limit is a book nearly closed (about 134 degrees between the normals), not a sharp bend: the
+foil must bend sharply for a moment where it drapes over a convex edge of the cloud, and with a
+limit of about 100 degrees it froze there, leaving blisters along the edges from the coarsest
+level on (docs/design.md, "A fold guard"). Faces that actually meet are the crossing guard's.
 """
 
 from __future__ import annotations
@@ -13,7 +18,7 @@ import numpy as np
 
 from .mesh import face_normals_areas
 
-FOLD_COS = -0.2     # adjacent face normals this far apart (a crease of ~100 degrees) are a fold
+FOLD_COS = -0.7     # adjacent face normals this far apart (a crease of ~134 degrees) are a fold
 FOLD_ROUNDS = 3
 
 
