@@ -136,7 +136,8 @@ class FoilSimulation:
                 lvl.stiffness_matrix = integrate.spring_laplacian(lvl.topo.edge_incidence, k_edge / rest)
             v = integrate.semi_implicit(self.v, force, free, p.mass, lvl.damping, lvl.dt,
                                         lvl.stiffness_matrix)
-        cap = 0.25 * mean_edge * self._settling()
+        settling = self._settling()
+        cap = 0.25 * mean_edge * settling
         x = self.x + _clip_rows(lvl.dt * v, cap)
 
         if not np.isfinite(x).all() or np.abs(x).max() > DIVERGENCE_RADIUS:
@@ -144,7 +145,9 @@ class FoilSimulation:
 
         normals = vertex_normals(x, lvl.topo)
         if p.smoothing > 0 and self.iteration % p.smoothing_interval == 0:
-            x += contact.tangential_smoothing(x, normals, free, lvl.topo, p.smoothing)
+            # Smoothing settles with the step cap: against the guards' put-backs it would
+            # otherwise keep the settled foil chattering (and snapping) for dozens of steps.
+            x += settling * contact.tangential_smoothing(x, normals, free, lvl.topo, p.smoothing)
         if p.self_collision:
             x += _clip_rows(contact.self_collision(x, normals, free, lvl.topo,
                                                    lvl.self_gap(mean_edge)), cap)

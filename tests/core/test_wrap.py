@@ -232,3 +232,32 @@ def test_the_step_cap_decays_only_late_on_the_finest_level():
     assert sim._settling() == pytest.approx(SETTLE_DECAY ** 10)
     sim.iteration = sim._level_start + SETTLE_AFTER
     assert sim._settling() == 1.0
+
+
+def test_once_the_step_cap_has_decayed_only_snaps_move_the_foil(monkeypatch):
+    """The settle stills every move of a step, smoothing included, so contacts that chatter come
+    to rest; a vertex that snaps onto a point still jumps there (and may be put half back)."""
+    from foil_addon.core import contact
+    from foil_addon.core.simulation import SETTLE_AFTER
+    sim = FoilSimulation(clouds.sphere(600, seed=3).points, FoilParams())
+    while sim.level_index < sim.plan.subdivisions:
+        sim.step()
+    for _ in range(5):
+        sim.step()
+    snapping, real_snap = np.zeros(len(sim.x), dtype=bool), contact.snap
+
+    def snap_and_note(x, fixed, *args):
+        before = fixed.copy()
+        count = real_snap(x, fixed, *args)
+        snapping[fixed & ~before] = True
+        return count
+
+    monkeypatch.setattr(contact, "snap", snap_and_note)
+    sim.iteration = sim._level_start + SETTLE_AFTER + 150
+    settle = sim._settling()
+    x_old = sim.x.copy()
+    edge = float(np.linalg.norm(np.diff(x_old[sim.level.topo.edges], axis=1), axis=2).mean())
+    sim.step()
+    moved = np.linalg.norm(sim.x - x_old, axis=1)
+    cap = 0.25 * edge * settle    # each of the step's moves is held to it (smoothing to 2 caps)
+    assert moved[~snapping].max() <= 8 * cap
