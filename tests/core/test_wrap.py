@@ -6,6 +6,7 @@ import pytest
 from foil_addon.core import FoilParams, FoilSimulation, clouds, quality, wrap
 from foil_addon.core.distance import chamfer_hausdorff
 from foil_addon.core.intersect import self_intersections
+from foil_addon.core.mesh import edge_lengths
 from foil_addon.core.topology import edge_topology
 
 SMALL = FoilParams(target_vertices=2562)
@@ -256,7 +257,7 @@ def test_once_the_step_cap_has_decayed_only_snaps_move_the_foil(monkeypatch):
     sim.iteration = sim._level_start + SETTLE_AFTER + 150
     settle = sim._settling()
     x_old = sim.x.copy()
-    edge = float(np.linalg.norm(np.diff(x_old[sim.level.topo.edges], axis=1), axis=2).mean())
+    edge = float(edge_lengths(x_old, sim.level.topo.edges).mean())
     sim.step()
     moved = np.linalg.norm(sim.x - x_old, axis=1)
     cap = 0.25 * edge * settle    # each of the step's moves is held to it (smoothing to 2 caps)
