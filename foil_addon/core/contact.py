@@ -17,7 +17,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from . import parallel
-from .containment import FaceFrames, dot
+from .containment import AB, AC, E, F, G, INV, FaceFrames, dot, dot3
 from .mesh import Topology, face_normals_areas, row_table
 
 SUPPORT_NEIGHBOURS = 16
@@ -197,18 +197,18 @@ def point_face_contact(x: np.ndarray, free: np.ndarray, topo: Topology, around: 
     valid = cand >= 0
     fid = np.where(valid, cand, 0)
     # Per-face data once, then three dot products per point-face pair.
-    frames = FaceFrames.of(x, topo.faces)
-    cross = np.cross(frames.ab, frames.ac)
+    frames = FaceFrames(x, topo.faces)
+    cross = np.cross(frames.rows[AB].T, frames.rows[AC].T)
     double_area = np.linalg.norm(cross, axis=1)
     unit = cross / np.maximum(double_area, 1e-300)[:, None]
-    inv = 1.0 / np.maximum(frames.det, 1e-300)
-    ap = p[:, None, :] - frames.a[fid]
-    height = dot(ap, unit[fid])
-    d1, d2 = dot(ap, frames.ab[fid]), dot(ap, frames.ac[fid])
-    e, g, fg, inv = frames.e[fid], frames.g[fid], frames.f[fid], inv[fid]
-    # Barycentric coordinates of the projection onto each face's plane.
-    wb = (g * d1 - fg * d2) * inv
-    wc = (e * d2 - fg * d1) * inv
+    rows, ap, d1, d2, _ = frames.around(p, fid)
+    height = dot3(np.take(unit.T, fid, axis=1), ap)
+    e, fg, g, inv = rows[E], rows[F], rows[G], rows[INV]
+    # Barycentric coordinates of the projection onto each face's plane (NaN on degenerate faces,
+    # which the area test below leaves out).
+    with np.errstate(invalid="ignore"):
+        wb = (g * d1 - fg * d2) * inv
+        wc = (e * d2 - fg * d1) * inv
     wa = 1.0 - wb - wc
     inside = valid & (wa >= -1e-9) & (wb >= -1e-9) & (wc >= -1e-9) & (double_area[fid] > 0)
     violation = np.where(inside, height + thickness, -np.inf)

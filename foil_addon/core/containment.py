@@ -81,24 +81,41 @@ def closest_on_triangles(p, a, b, c):
     return a + wb[:, None] * ab + wc[:, None] * ac, feature, np.stack([1.0 - wb - wc, wb, wc], axis=1)
 
 
-class FaceFrames(NamedTuple):
-    """Each face's corner a, edges ab and ac, their dot products and the determinant e g - f^2 of
-    its barycentric system: computed once per call, shared by every point that has the face
-    among its candidates (enclosure test and mend)."""
-    a: np.ndarray
-    ab: np.ndarray
-    ac: np.ndarray
-    e: np.ndarray
-    f: np.ndarray
-    g: np.ndarray
-    det: np.ndarray
+class FaceFrames:
+    """Each face's corner a, edges ab and ac, their dot products e = ab.ab, f = ab.ac, g = ac.ac
+    and 1 / (e g - f^2), as the rows of one (13, m) array (A, AB, AC, E, F, G, INV below): computed
+    once per call, shared by every point that has the face among its candidates, and fetched for
+    all of them by one gather (a gather per quantity cost as much as the arithmetic)."""
 
-    @classmethod
-    def of(cls, x, faces):
-        a = x[faces[:, 0]]
-        ab, ac = x[faces[:, 1]] - a, x[faces[:, 2]] - a
-        e, f, g = dot(ab, ab), dot(ab, ac), dot(ac, ac)
-        return cls(a, ab, ac, e, f, g, e * g - f * f)
+    def __init__(self, x: np.ndarray, faces: np.ndarray):
+        rows = np.empty((13, len(faces)))
+        a = x[faces[:, 0]].T
+        rows[A] = a
+        np.subtract(x[faces[:, 1]].T, a, out=rows[AB])
+        np.subtract(x[faces[:, 2]].T, a, out=rows[AC])
+        ab, ac = rows[AB], rows[AC]
+        rows[E], rows[F], rows[G] = (ab * ab).sum(0), (ab * ac).sum(0), (ac * ac).sum(0)
+        with np.errstate(divide="ignore"):
+            np.divide(1.0, rows[E] * rows[G] - rows[F] * rows[F], out=rows[INV])
+        self.rows = rows
+
+    def around(self, points: np.ndarray, faces: np.ndarray):
+        """The rows of ``faces`` (q, d) gathered, (13, q, d), with ap (3, q, d) from each face's
+        corner a to the point (q, 3) of its row, and d1 = ab.ap, d2 = ac.ap, pp = ap.ap (q, d)."""
+        rows = np.take(self.rows, faces, axis=1)
+        ap = points.T[:, :, None] - rows[A]
+        return rows, ap, dot3(rows[AB], ap), dot3(rows[AC], ap), dot3(ap, ap)
+
+
+A, AB, AC, E, F, G, INV = slice(0, 3), slice(3, 6), slice(6, 9), 9, 10, 11, 12
+
+
+def dot3(u, v):
+    """Dot products over the first axis of (3, ...) arrays, without temporaries of that shape."""
+    out = u[0] * v[0]
+    out += u[1] * v[1]
+    out += u[2] * v[2]
+    return out
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -149,19 +166,38 @@ def _squared_distances(pp, d1, d2, e, f, g, inv):
     """Squared distances from points to triangles, from |ap|^2 = pp, d1 = ab.ap, d2 = ac.ap and
     the triangles' e = ab.ab, f = ab.ac, g = ac.ac and inv = 1 / (e g - f^2): to the plane where
     the projection falls inside the triangle, else to the nearest of the three edges (the same as
-    Ericson's regions, with fewer passes over the data). Any shape; NaN only for degenerate
-    triangles."""
+    Ericson's regions, with fewer passes over the data; in place where it can be, since this is
+    the enclosure guard's inner loop). Any shape; NaN only for degenerate triangles."""
     with np.errstate(divide="ignore", invalid="ignore"):
-        v, w = (g * d1 - f * d2) * inv, (e * d2 - f * d1) * inv
-        plane = pp - (v * d1 + w * d2)
-        t = np.clip(d1 / e, 0.0, 1.0)
-        edge = pp - t * (2.0 * d1 - t * e)
-        t = np.clip(d2 / g, 0.0, 1.0)
-        np.fmin(edge, pp - t * (2.0 * d2 - t * g), out=edge)
-        h, bb = d2 - d1 - f + e, e + g - 2.0 * f            # bc.bp and bc.bc
-        t = np.clip(h / bb, 0.0, 1.0)
-        np.fmin(edge, pp - 2.0 * d1 + e - t * (2.0 * h - t * bb), out=edge)
-    return np.where((v >= 0) & (w >= 0) & (v + w <= 1.0), plane, edge)
+        v = g * d1
+        v -= f * d2
+        v *= inv
+        w = e * d2
+        w -= f * d1
+        w *= inv
+        plane = v * d1
+        plane += w * d2
+        np.subtract(pp, plane, out=plane)
+        inside = (v >= 0) & (w >= 0)
+        v += w
+        inside &= v <= 1.0
+        h = d2 - d1                                          # bc.bp = d2 - d1 - f + e
+        h -= f
+        h += e
+        bb = e + g                                           # bc.bc
+        bb -= 2.0 * f
+        bp = pp - 2.0 * d1                                   # bp.bp
+        bp += e
+        edge = np.full_like(pp, np.inf)
+        for along, length, base in ((d1, e, pp), (d2, g, pp), (h, bb, bp)):
+            t = along / length                               # the closest point's share of the edge
+            np.clip(t, 0.0, 1.0, out=t)
+            sq = 2.0 * along
+            sq -= t * length
+            sq *= t
+            np.subtract(base, sq, out=sq)
+            np.fmin(edge, sq, out=edge)
+    return np.where(inside, plane, edge)
 
 
 def _closest_around(frames, around, points, nearest):
@@ -172,18 +208,15 @@ def _closest_around(frames, around, points, nearest):
     cand = around[nearest]                                           # (q, d), -1 padded
     valid = cand >= 0
     faces = np.where(valid, cand, 0)
-    ap = points[:, None, :] - frames.a[faces]
-    d1, d2 = dot(frames.ab[faces], ap), dot(frames.ac[faces], ap)
-    with np.errstate(divide="ignore"):
-        inv = 1.0 / frames.det
-    sq = _squared_distances(dot(ap, ap), d1, d2, frames.e[faces], frames.f[faces], frames.g[faces],
-                            inv[faces])
-    pick = np.argmin(np.where(valid & ~np.isnan(sq), sq, np.inf), axis=1)
-    rows = np.arange(len(cand))
-    face = faces[rows, pick]
-    feature, wb, wc = _regions(d1[rows, pick], d2[rows, pick], frames.e[face], frames.f[face],
-                               frames.g[face])
-    closest = frames.a[face] + wb[:, None] * frames.ab[face] + wc[:, None] * frames.ac[face]
+    rows, _, d1, d2, pp = frames.around(points, faces)
+    sq = _squared_distances(pp, d1, d2, rows[E], rows[F], rows[G], rows[INV])
+    sq[~valid | np.isnan(sq)] = np.inf
+    pick = np.argmin(sq, axis=1)
+    q = np.arange(len(cand))
+    face = faces[q, pick]
+    chosen = frames.rows[:, face]
+    feature, wb, wc = _regions(d1[q, pick], d2[q, pick], chosen[E], chosen[F], chosen[G])
+    closest = (chosen[A] + wb * chosen[AB] + wc * chosen[AC]).T
     return closest, feature, face
 
 
@@ -196,7 +229,7 @@ def signed_depths(x, topo, around, face_edges, edge_faces, points, nearest) -> D
     the faces around that feature's corner nearest to the point (WALK_STEPS times at most).
     ``face_edges`` and ``edge_faces`` are ``mesh.face_edge_index`` and ``mesh.edge_face_pairs``.
     """
-    frames = FaceFrames.of(x, topo.faces)
+    frames = FaceFrames(x, topo.faces)
     closest, feat, f = _closest_around(frames, around, points, nearest)
     at = np.array(nearest, dtype=np.int64, copy=True)
     for _ in range(WALK_STEPS):
