@@ -81,9 +81,13 @@ def closest_on_triangles(p, a, b, c):
     return a + wb[:, None] * ab + wc[:, None] * ac, feature, np.stack([1.0 - wb - wc, wb, wc], axis=1)
 
 
+# Rows of FaceFrames.rows: corner a, edges ab and ac, e = ab.ab, f = ab.ac, g = ac.ac, 1 / (e g - f^2).
+A, AB, AC, E, F, G, INV = slice(0, 3), slice(3, 6), slice(6, 9), 9, 10, 11, 12
+
+
 class FaceFrames:
     """Each face's corner a, edges ab and ac, their dot products e = ab.ab, f = ab.ac, g = ac.ac
-    and 1 / (e g - f^2), as the rows of one (13, m) array (A, AB, AC, E, F, G, INV below): computed
+    and 1 / (e g - f^2), as the rows of one (13, m) array (A, AB, AC, E, F, G, INV above): computed
     once per call, shared by every point that has the face among its candidates, and fetched for
     all of them by one gather (a gather per quantity cost as much as the arithmetic)."""
 
@@ -105,9 +109,6 @@ class FaceFrames:
         rows = np.take(self.rows, faces, axis=1)
         ap = points.T[:, :, None] - rows[A]
         return rows, ap, dot3(rows[AB], ap), dot3(rows[AC], ap), dot3(ap, ap)
-
-
-A, AB, AC, E, F, G, INV = slice(0, 3), slice(3, 6), slice(6, 9), 9, 10, 11, 12
 
 
 def dot3(u, v):

@@ -7,7 +7,7 @@ from foil_addon.core import clouds, quality, wrap, FoilParams
 from foil_addon.core.containment import (Containment, _squared_distances, closest_on_triangles, dot,
                                          signed_depths)
 from foil_addon.core.contact import vertex_faces
-from foil_addon.core.distance import point_triangle_sq
+from foil_addon.core.distance import point_mesh_distance, point_triangle_sq
 from foil_addon.core.mesh import Topology, edge_face_pairs, face_edge_index
 from foil_addon.core.sphere import initial_foil
 from foil_addon.core.winding import winding_numbers_exact
@@ -41,6 +41,26 @@ def _sphere(n=400):
     x, faces = initial_foil(n, np.zeros(3), 1.0)
     topo = Topology.from_faces(faces, len(x))
     return x, topo, vertex_faces(topo)
+
+
+
+def test_depths_are_the_distances_to_the_whole_foil():
+    """On a gently bumped sphere the closest face of the whole foil lies around each nearby point's
+    nearest vertex: the local search (one gather of the faces' frames) must find it, to round-off."""
+    x, topo, around = _sphere()
+    rng = np.random.default_rng(1)
+    x = x * (1.0 + 0.04 * rng.uniform(-1, 1, size=(len(x), 1)))
+    dirs = rng.normal(size=(3000, 3))
+    q = dirs / np.linalg.norm(dirs, axis=1)[:, None] * rng.uniform(0.9, 1.1, size=(3000, 1))
+    _, nearest = cKDTree(x).query(q)
+    face_edges = face_edge_index(topo)
+    found = signed_depths(x, topo, around, face_edges, edge_face_pairs(face_edges, len(topo.edges)),
+                          q, nearest)
+    exact = point_mesh_distance(x, topo.faces, q)
+    np.testing.assert_allclose(np.abs(found.depth), exact, rtol=1e-9, atol=1e-12)
+    corners = x[topo.faces[found.face]]
+    np.testing.assert_allclose(point_triangle_sq(q, *corners.transpose(1, 0, 2)), exact ** 2,
+                               rtol=1e-9, atol=1e-12)
 
 
 @pytest.mark.parametrize("bumps", [0.0, 0.04])
