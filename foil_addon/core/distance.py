@@ -72,15 +72,23 @@ def point_mesh_distance(V, F, Q, return_face: bool = False):
             best[r[first][better]] = d[first][better]
             face[r[first][better]] = c[first][better]
 
+    # First the k nearest centroids of every size class, so that each query has its best over all
+    # classes before any class fetches the centroids within best + r_max: a point far from a mesh
+    # of mixed sizes (deep inside a convex hull) would otherwise fetch the faces of the small
+    # classes with the loose bound those alone give.
+    classes = []
     for members in _size_classes(rad):
         tree, r_max = cKDTree(cent[members]), rad[members].max()
         k = min(_K0, len(members))
         dc, ic = tree.query(Q, k=k)
         dc, ic = dc.reshape(len(Q), k), ic.reshape(len(Q), k)
         settle(np.repeat(np.arange(len(Q)), k), members[ic.reshape(-1)])
-        # Faces beyond the k-th centroid are at least dc[:, -1] - r_max away: if that cannot beat
-        # the best, the query is settled; otherwise fetch every centroid within best + r_max.
-        todo = np.flatnonzero(best > dc[:, -1] - r_max) if k < len(members) else []
+        if k < len(members):
+            classes.append((members, tree, r_max, dc[:, -1]))
+    for members, tree, r_max, kth in classes:
+        # Faces beyond the k-th centroid are at least kth - r_max away: if that cannot beat the
+        # best, the query is settled; otherwise fetch every centroid within best + r_max.
+        todo = np.flatnonzero(best > kth - r_max)
         if len(todo):
             hits = tree.query_ball_point(Q[todo], best[todo] + r_max)
             counts = np.fromiter(map(len, hits), dtype=np.int64, count=len(hits))
