@@ -98,7 +98,7 @@ class FaceFrames:
         np.subtract(x[faces[:, 1]].T, a, out=rows[AB])
         np.subtract(x[faces[:, 2]].T, a, out=rows[AC])
         ab, ac = rows[AB], rows[AC]
-        rows[E], rows[F], rows[G] = (ab * ab).sum(0), (ab * ac).sum(0), (ac * ac).sum(0)
+        rows[E], rows[F], rows[G] = dot3(ab, ab), dot3(ab, ac), dot3(ac, ac)
         with np.errstate(divide="ignore"):
             np.divide(1.0, rows[E] * rows[G] - rows[F] * rows[F], out=rows[INV])
         self.rows = rows

@@ -43,19 +43,30 @@ def _sphere(n=400):
     return x, topo, vertex_faces(topo)
 
 
+def _depths_near(x, topo, around, q):
+    """signed_depths of points q, each starting from its nearest foil vertex."""
+    _, nearest = cKDTree(x).query(q)
+    face_edges = face_edge_index(topo)
+    return signed_depths(x, topo, around, face_edges, edge_face_pairs(face_edges, len(topo.edges)),
+                         q, nearest)
+
+
+def _bumpy_sphere_and_points(bumps, seed, n, lo, hi):
+    """The 400-vertex sphere with radii jittered by ``bumps``, and n points at radii between
+    ``lo`` and ``hi``."""
+    x, topo, around = _sphere()
+    rng = np.random.default_rng(seed)
+    x = x * (1.0 + bumps * rng.uniform(-1, 1, size=(len(x), 1)))
+    dirs = rng.normal(size=(n, 3))
+    q = dirs / np.linalg.norm(dirs, axis=1)[:, None] * rng.uniform(lo, hi, size=(n, 1))
+    return x, topo, around, q
+
 
 def test_depths_are_the_distances_to_the_whole_foil():
     """On a gently bumped sphere the closest face of the whole foil lies around each nearby point's
     nearest vertex: the local search (one gather of the faces' frames) must find it, to round-off."""
-    x, topo, around = _sphere()
-    rng = np.random.default_rng(1)
-    x = x * (1.0 + 0.04 * rng.uniform(-1, 1, size=(len(x), 1)))
-    dirs = rng.normal(size=(3000, 3))
-    q = dirs / np.linalg.norm(dirs, axis=1)[:, None] * rng.uniform(0.9, 1.1, size=(3000, 1))
-    _, nearest = cKDTree(x).query(q)
-    face_edges = face_edge_index(topo)
-    found = signed_depths(x, topo, around, face_edges, edge_face_pairs(face_edges, len(topo.edges)),
-                          q, nearest)
+    x, topo, around, q = _bumpy_sphere_and_points(0.04, 1, 3000, 0.9, 1.1)
+    found = _depths_near(x, topo, around, q)
     exact = point_mesh_distance(x, topo.faces, q)
     np.testing.assert_allclose(np.abs(found.depth), exact, rtol=1e-9, atol=1e-12)
     corners = x[topo.faces[found.face]]
@@ -66,15 +77,8 @@ def test_depths_are_the_distances_to_the_whole_foil():
 @pytest.mark.parametrize("bumps", [0.0, 0.04])
 def test_signs_agree_with_the_winding_number_near_the_surface(bumps):
     """On the sphere and on a bumpy one (saddles and dents: vertex and edge pseudo-normals)."""
-    x, topo, around = _sphere()
-    rng = np.random.default_rng(0)
-    x = x * (1.0 + bumps * rng.uniform(-1, 1, size=(len(x), 1)))
-    dirs = rng.normal(size=(4000, 3))
-    q = dirs / np.linalg.norm(dirs, axis=1)[:, None] * rng.uniform(0.95, 1.05, size=(4000, 1))
-    _, nearest = cKDTree(x).query(q)
-    face_edges = face_edge_index(topo)
-    depth = signed_depths(x, topo, around, face_edges, edge_face_pairs(face_edges, len(topo.edges)),
-                          q, nearest).depth
+    x, topo, around, q = _bumpy_sphere_and_points(bumps, 0, 4000, 0.95, 1.05)
+    depth = _depths_near(x, topo, around, q).depth
     inside = winding_numbers_exact(x, topo.faces, q) > 0.5
     clear = np.abs(depth) > 1e-9
     assert np.array_equal(depth[clear] > 0, inside[clear])
