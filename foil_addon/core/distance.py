@@ -3,11 +3,15 @@
 Candidate faces come from k-d trees of face centroids, one per face-size class: a face whose
 centroid is at distance D from the query is at least D - r away (r: its bounding radius), so a
 query is settled once its best exact distance (over its k nearest centroids) is below the k-th
-centroid distance minus the class's largest r; the others fetch every centroid within best + r.
+centroid distance minus the class's largest r; the others fetch every centroid within best + r,
+a block of queries at a time. A candidate is tested exactly only if neither its centroid bound nor
+the distance to its plane (a lower bound too) rules it out: on a convex hull, whose few large faces
+are all near a point deep inside, the plane bound rules out nearly all of them.
 """
 
 from __future__ import annotations
 
+from itertools import chain
 from typing import NamedTuple
 
 import numpy as np
@@ -15,6 +19,7 @@ from scipy.spatial import cKDTree
 
 _K0 = 8
 _PAIRS = 1 << 19
+_BLOCK = 4096  # queries per ball fetch: their candidate pairs stay a few million
 
 
 def _dot(u, v):
@@ -58,14 +63,30 @@ def point_mesh_distance(V, F, Q, return_face: bool = False):
     T = V[F]
     cent = T.mean(axis=1)
     rad = np.linalg.norm(T - cent[:, None], axis=2).max(axis=1)
+    normal = np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0])
+    length = np.linalg.norm(normal, axis=1)
+    normal = np.divide(normal, length[:, None], out=np.zeros_like(normal), where=length[:, None] > 0)
+    offset = _dot(normal, T[:, 0])
     best = np.full(len(Q), np.inf)
     face = np.full(len(Q), -1, dtype=np.int64)
 
     def settle(rows, cand):
-        """Exact distances of the (rows[i], cand[i]) pairs; keep each query's best."""
+        """Exact distances of the (rows[i], cand[i]) pairs; keep each query's best.
+
+        A pair is skipped when a bound shows that it cannot beat the query's best so far: neither
+        |q - centroid| - radius nor the distance to the face's plane (each with a margin for its
+        rounding) may exceed it.
+        """
+        q = Q[rows]
+        limit = best[rows] * (1 + 1e-9) + 1e-12 * np.abs(q).max(axis=1)
+        gap = q - cent[cand]
+        keep = np.sqrt(_dot(gap, gap)) - rad[cand] <= limit
+        rows, cand, q, limit = rows[keep], cand[keep], q[keep], limit[keep]
+        keep = np.abs(_dot(q, normal[cand]) - offset[cand]) <= limit
+        rows, cand, q = rows[keep], cand[keep], q[keep]
         for s in range(0, len(rows), _PAIRS):
             r, c = rows[s:s + _PAIRS], cand[s:s + _PAIRS]
-            d = np.sqrt(point_triangle_sq(Q[r], T[c, 0], T[c, 1], T[c, 2]))
+            d = np.sqrt(point_triangle_sq(q[s:s + _PAIRS], T[c, 0], T[c, 1], T[c, 2]))
             o = np.lexsort((d, r))  # per query, the smallest first
             first = o[np.r_[True, r[o][1:] != r[o][:-1]]]
             better = d[first] < best[r[first]]
@@ -89,14 +110,12 @@ def point_mesh_distance(V, F, Q, return_face: bool = False):
         # Faces beyond the k-th centroid are at least kth - r_max away: if that cannot beat the
         # best, the query is settled; otherwise fetch every centroid within best + r_max.
         todo = np.flatnonzero(best > kth - r_max)
-        if len(todo):
-            hits = tree.query_ball_point(Q[todo], best[todo] + r_max)
+        for block in np.array_split(todo, max(1, -(-len(todo) // _BLOCK))):
+            hits = tree.query_ball_point(Q[block], best[block] + r_max)
             counts = np.fromiter(map(len, hits), dtype=np.int64, count=len(hits))
-            rows = np.repeat(todo, counts)
-            cand = members[np.concatenate(hits).astype(np.int64)] if len(rows) else rows
-            # Per-face bound: |q - centroid| - radius must not exceed the best so far.
-            keep = np.linalg.norm(Q[rows] - cent[cand], axis=1) - rad[cand] <= best[rows]
-            settle(rows[keep], cand[keep])
+            rows = np.repeat(block, counts)
+            cand = members[np.fromiter(chain.from_iterable(hits), np.int64, len(rows))]
+            settle(rows, cand)
     return (best, face) if return_face else best
 
 

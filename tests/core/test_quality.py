@@ -241,6 +241,38 @@ def test_distance_to_sphere_and_brute_force_with_mixed_face_sizes():
     assert face.min() >= 0
 
 
+def test_distance_to_a_convex_hull_far_from_the_origin_matches_brute_force():
+    # A hull's faces are few and of very mixed sizes, and points deep inside it lie far from all of
+    # them: the bounds that skip faces (centroid ball, face plane) must skip no nearest face, and a
+    # query on a vertex must get exactly 0 even where rounding makes the bounds a hair too tight.
+    from scipy.spatial import ConvexHull
+
+    from foil_addon.core.distance import point_triangle_sq
+    rng = np.random.default_rng(4)
+    cloud = rng.normal(size=(400, 3)) * [3.0, 1.0, 0.3] + 1e3
+    hull = ConvexHull(cloud)
+    V, F = cloud, hull.simplices
+    Q = np.vstack([rng.normal(size=(600, 3)) * [4.0, 1.5, 0.5] + 1e3, V[hull.vertices]])
+    got, face = point_mesh_distance(V, F, Q, return_face=True)
+    T = V[F]
+    brute = np.array([point_triangle_sq(np.repeat(q[None], len(F), 0), T[:, 0], T[:, 1],
+                                        T[:, 2]).min() for q in Q])
+    assert np.allclose(got, np.sqrt(brute), rtol=0, atol=1e-9)
+    assert np.all(got[600:] == 0.0)
+    nearest = np.sqrt(point_triangle_sq(Q, T[face, 0], T[face, 1], T[face, 2]))
+    assert np.array_equal(nearest, got)
+
+
+def test_distance_is_exactly_zero_on_a_vertex_next_to_a_nearly_touching_face():
+    # The query is a corner of one face and lies 1e-18 above a larger face: the bounds that skip
+    # faces must allow for their own rounding, or the touching face is skipped and 1e-18 returned.
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        q = np.array([0.3, 0.3, 1e-18]) + np.r_[rng.random(2) * 0.1, 0.0]
+        V = np.array([[-1, -1, 0], [2, -1, 0], [-1, 2, 0], rng.normal(size=3), q, rng.normal(size=3)])
+        assert point_mesh_distance(V, np.array([[0, 1, 2], [3, 4, 5]]), q[None])[0] == 0.0
+
+
 def test_sample_surface_is_area_uniform_and_on_surface():
     V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [3, 0, 0], [3, 3, 0], [0, 3, 5]], dtype=float)
     F = np.array([[0, 1, 2], [3, 4, 5]])
