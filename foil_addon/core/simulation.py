@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from . import attraction, budget, contact, flips, forces, integrate
+from . import attraction, budget, contact, flips, forces, integrate, parallel
 from .cloud import Cloud, validate_points
 from .containment import Containment
 from .crossings import CLOSE_EDGES, close_face_pairs, crossing_guard
@@ -36,6 +36,7 @@ CONVERGENCE_WINDOW = 20    # the epsilon test also accepts a mean step over this
 SETTLE_AFTER = 60          # iterations into the finest level after which the step cap decays,
 SETTLE_DECAY = 0.9         # by this factor per iteration: contacts that chatter come to rest,
                            # and the foil settles closer to the points than it does at full step
+SETTLE_SMOOTHING_REACH = 1.0  # edges: foil this close to a cloud point smooths with the cap too
 GUARD_PASSES = 3           # alternations of the fold and enclosure guards per step
 ENCLOSURE_ALLOWANCE = 1e-4  # unit frame: a point this little outside the foil counts as on it
 
@@ -145,9 +146,8 @@ class FoilSimulation:
 
         normals = vertex_normals(x, lvl.topo)
         if p.smoothing > 0 and self.iteration % p.smoothing_interval == 0:
-            # Smoothing settles with the step cap: against the guards' put-backs it would
-            # otherwise keep the settled foil chattering (and snapping) for dozens of steps.
-            x += settling * contact.tangential_smoothing(x, normals, free, lvl.topo, p.smoothing)
+            x += (self._smoothing_weight(x, settling, mean_edge)
+                  * contact.tangential_smoothing(x, normals, free, lvl.topo, p.smoothing))
         if p.self_collision:
             x += _clip_rows(contact.self_collision(x, normals, free, lvl.topo,
                                                    lvl.self_gap(mean_edge)), cap)
@@ -283,6 +283,18 @@ class FoilSimulation:
             self.message = ("the foil kept trying to pass through itself; the last valid state "
                             "is kept. Lower pressure or raise stiffness, or increase resolution.")
             self._stalled = True
+
+    def _smoothing_weight(self, x, settling, mean_edge):
+        """How much of the smoothing each vertex takes. In the settle, ``settling`` within an edge
+        of a cloud point, where against the guards' put-backs and the snaps it would keep the foil
+        chattering for dozens of steps; all of it on foil farther from every point (the membrane
+        between a sparse cloud's pins), where it only evens the triangles."""
+        if settling >= 1.0:
+            return settling
+        gap, _ = self.level.obstacles.real_tree.query(
+            x, distance_upper_bound=SETTLE_SMOOTHING_REACH * mean_edge,
+            workers=parallel.workers(len(x)))
+        return np.where(np.isfinite(gap), settling, 1.0)[:, None]
 
     def _settling(self) -> float:
         """1, or a factor that decays once the finest level has run SETTLE_AFTER iterations."""

@@ -41,8 +41,10 @@ def test_box_reaches_every_point_including_the_four_dents(box_result):
 
 
 def test_box_triangles_are_well_shaped(box_result):
+    # 45 degrees: the convex hull of the 12 points and ball pivoting's few open triangles have
+    # their p5 there; the settle must keep smoothing the membrane between the pins to beat them.
     angles = quality.triangle_min_angles(box_result.vertices, box_result.faces)
-    assert np.percentile(angles, 5) >= 15.0
+    assert np.percentile(angles, 5) >= 45.0
     assert np.median(angles) >= 35.0
 
 
@@ -236,10 +238,11 @@ def test_the_step_cap_decays_only_late_on_the_finest_level():
 
 
 def test_once_the_step_cap_has_decayed_only_snaps_move_the_foil(monkeypatch):
-    """The settle stills every move of a step, smoothing included, so contacts that chatter come
-    to rest; a vertex that snaps onto a point still jumps there (and may be put half back)."""
+    """The settle stills every move of a step near the cloud, smoothing included, so contacts that
+    chatter come to rest; a vertex that snaps onto a point still jumps there (and may be put half
+    back), and foil farther than SETTLE_SMOOTHING_REACH edges from every point keeps smoothing."""
     from foil_addon.core import contact
-    from foil_addon.core.simulation import SETTLE_AFTER
+    from foil_addon.core.simulation import SETTLE_AFTER, SETTLE_SMOOTHING_REACH
     sim = FoilSimulation(clouds.sphere(600, seed=3).points, FoilParams())
     while sim.level_index < sim.plan.subdivisions:
         sim.step()
@@ -261,4 +264,6 @@ def test_once_the_step_cap_has_decayed_only_snaps_move_the_foil(monkeypatch):
     sim.step()
     moved = np.linalg.norm(sim.x - x_old, axis=1)
     cap = 0.25 * edge * settle    # each of the step's moves is held to it (smoothing to 2 caps)
-    assert moved[~snapping].max() <= 8 * cap
+    near = sim.level.obstacles.real_tree.query(x_old)[0] < 0.9 * SETTLE_SMOOTHING_REACH * edge
+    assert near.mean() > 0.3
+    assert moved[near & ~snapping].max() <= 8 * cap
