@@ -5,8 +5,10 @@ centroid is at distance D from the query is at least D - r away (r: its bounding
 query is settled once its best exact distance (over its k nearest centroids) is below the k-th
 centroid distance minus the class's largest r; the others fetch every centroid within best + r,
 a block of queries at a time. A candidate is tested exactly only if neither its centroid bound nor
-the distance to its plane (a lower bound too) rules it out: on a convex hull, whose few large faces
-are all near a point deep inside, the plane bound rules out nearly all of them.
+the distance to its plane (a lower bound too) rules it out against the query's best so far, or
+from the start against the distance to each class's nearest-centroid face (an upper bound): on a
+convex hull, whose few large faces are all near a point deep inside, the plane bound rules out
+nearly all of them.
 """
 
 from __future__ import annotations
@@ -67,18 +69,18 @@ def point_mesh_distance(V, F, Q, return_face: bool = False):
     length = np.linalg.norm(normal, axis=1)
     normal = np.divide(normal, length[:, None], out=np.zeros_like(normal), where=length[:, None] > 0)
     offset = _dot(normal, T[:, 0])
-    best = np.full(len(Q), np.inf)
+    best, bound = np.full(len(Q), np.inf), np.full(len(Q), np.inf)
     face = np.full(len(Q), -1, dtype=np.int64)
 
     def settle(rows, cand):
         """Exact distances of the (rows[i], cand[i]) pairs; keep each query's best.
 
-        A pair is skipped when a bound shows that it cannot beat the query's best so far: neither
-        |q - centroid| - radius nor the distance to the face's plane (each with a margin for its
-        rounding) may exceed it.
+        A pair is skipped when a bound shows that it cannot beat the query's best so far (or its
+        upper bound): neither |q - centroid| - radius nor the distance to the face's plane (each
+        with a margin for its rounding) may exceed it.
         """
         q = Q[rows]
-        limit = best[rows] * (1 + 1e-9) + 1e-12 * np.abs(q).max(axis=1)
+        limit = np.minimum(best, bound)[rows] * (1 + 1e-9) + 1e-12 * np.abs(q).max(axis=1)
         gap = q - cent[cand]
         keep = np.sqrt(_dot(gap, gap)) - rad[cand] <= limit
         rows, cand, q, limit = rows[keep], cand[keep], q[keep], limit[keep]
@@ -97,15 +99,24 @@ def point_mesh_distance(V, F, Q, return_face: bool = False):
     # classes before any class fetches the centroids within best + r_max: a point far from a mesh
     # of mixed sizes (deep inside a convex hull) would otherwise fetch the faces of the small
     # classes with the loose bound those alone give.
-    classes = []
+    # The face of each class's nearest centroid bounds the distance from above: faces that cannot
+    # come within that bound are skipped from the start (the bound is not a result, so the face
+    # found is the same as without it, ties included).
+    nearest = []
     for members in _size_classes(rad):
         tree, r_max = cKDTree(cent[members]), rad[members].max()
         k = min(_K0, len(members))
         dc, ic = tree.query(Q, k=k)
-        dc, ic = dc.reshape(len(Q), k), ic.reshape(len(Q), k)
-        settle(np.repeat(np.arange(len(Q)), k), members[ic.reshape(-1)])
-        if k < len(members):
-            classes.append((members, tree, r_max, dc[:, -1]))
+        dc, ic = dc.reshape(len(Q), k), members[ic.reshape(len(Q), k)]
+        probe = ic[:, 0]
+        bound = np.minimum(bound, np.sqrt(point_triangle_sq(Q, T[probe, 0], T[probe, 1],
+                                                            T[probe, 2])))
+        nearest.append((members, tree, r_max, dc[:, -1], ic))
+    classes = []
+    for members, tree, r_max, kth, ic in nearest:
+        settle(np.repeat(np.arange(len(Q)), ic.shape[1]), ic.reshape(-1))
+        if ic.shape[1] < len(members):
+            classes.append((members, tree, r_max, kth))
     for members, tree, r_max, kth in classes:
         # Faces beyond the k-th centroid are at least kth - r_max away: if that cannot beat the
         # best, the query is settled; otherwise fetch every centroid within best + r_max.
