@@ -22,6 +22,7 @@ from scipy.spatial import cKDTree
 _K0 = 8
 _PAIRS = 1 << 19
 _BLOCK = 4096  # queries per ball fetch: their candidate pairs stay a few million
+_ROUNDING = 1e-12  # relative room for the rounding of a bound (thousands of times eps)
 
 
 def _dot(u, v):
@@ -52,6 +53,20 @@ def _size_classes(r: np.ndarray) -> list[np.ndarray]:
     return [np.flatnonzero(level == lv) for lv in np.unique(level)]
 
 
+def _planes(T):
+    """Unit normals, plane offsets and 1 / sin of the angle at corner 0 of the triangles T (m, 3, 3).
+
+    A degenerate face gets a zero normal: its plane bound is then 0 and never rules it out.
+    """
+    e1, e2 = T[:, 1] - T[:, 0], T[:, 2] - T[:, 0]
+    normal = np.cross(e1, e2)
+    length = np.linalg.norm(normal, axis=1)
+    spread = np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1)
+    normal = np.divide(normal, length[:, None], out=np.zeros_like(normal), where=length[:, None] > 0)
+    tilt = np.divide(spread, length, out=np.zeros_like(length), where=length > 0)
+    return normal, _dot(normal, T[:, 0]), tilt
+
+
 def point_mesh_distance(V, F, Q, return_face: bool = False):
     """Exact unsigned distance (q,) from each query point to the triangle mesh (V, F).
 
@@ -65,10 +80,8 @@ def point_mesh_distance(V, F, Q, return_face: bool = False):
     T = V[F]
     cent = T.mean(axis=1)
     rad = np.linalg.norm(T - cent[:, None], axis=2).max(axis=1)
-    normal = np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0])
-    length = np.linalg.norm(normal, axis=1)
-    normal = np.divide(normal, length[:, None], out=np.zeros_like(normal), where=length[:, None] > 0)
-    offset = _dot(normal, T[:, 0])
+    normal, offset, tilt = _planes(T)
+    scale = np.abs(T).max(axis=(1, 2)) + rad  # the size of the face's coordinates, for rounding
     best, bound = np.full(len(Q), np.inf), np.full(len(Q), np.inf)
     face = np.full(len(Q), -1, dtype=np.int64)
 
@@ -80,11 +93,15 @@ def point_mesh_distance(V, F, Q, return_face: bool = False):
         with a margin for its rounding) may exceed it.
         """
         q = Q[rows]
-        limit = np.minimum(best, bound)[rows] * (1 + 1e-9) + 1e-12 * np.abs(q).max(axis=1)
+        limit = (np.minimum(best, bound)[rows] * (1 + 1e-9)
+                 + _ROUNDING * (np.abs(q).max(axis=1) + scale[cand]))
         gap = q - cent[cand]
         keep = np.sqrt(_dot(gap, gap)) - rad[cand] <= limit
         rows, cand, q, limit = rows[keep], cand[keep], q[keep], limit[keep]
-        keep = np.abs(_dot(q, normal[cand]) - offset[cand]) <= limit
+        # A thin face's normal is off by about eps / sin(its angle at corner 0), which tilts its
+        # plane by that much over the query's lateral distance (at most limit + 2 r).
+        slack = _ROUNDING * tilt[cand] * (limit + 2.0 * rad[cand])
+        keep = np.abs(_dot(q, normal[cand]) - offset[cand]) <= limit + slack
         rows, cand, q = rows[keep], cand[keep], q[keep]
         for s in range(0, len(rows), _PAIRS):
             r, c = rows[s:s + _PAIRS], cand[s:s + _PAIRS]

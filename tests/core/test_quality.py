@@ -273,6 +273,28 @@ def test_distance_is_exactly_zero_on_a_vertex_next_to_a_nearly_touching_face():
         assert point_mesh_distance(V, np.array([[0, 1, 2], [3, 4, 5]]), q[None])[0] == 0.0
 
 
+def test_distance_is_found_on_slivers_and_far_from_a_large_face_s_corners():
+    # The bounds that skip faces must allow for the rounding of the face itself: the plane of a
+    # sliver is off by about eps / sin of its sharp angle, and a query near the origin on a face
+    # whose corners lie far from it rounds like the corners, not like the query.
+    rng = np.random.default_rng(3)
+    far = np.array([[0, 1, 2], [3, 4, 5]])
+    for height in (1e-5, 1e-6, 1e-7, 1e-9, 0.0):
+        for _ in range(40):
+            a, e = rng.normal(size=3), rng.normal(size=3)
+            c = a + 0.37 * e + height * np.cross(e, rng.normal(size=3))
+            V = np.vstack([a, a + e, c, rng.normal(size=(3, 3)) + 5])
+            assert point_mesh_distance(V, far, np.vstack([a + e, a + 0.8 * e])).max() < 1e-9
+    for _ in range(200):
+        turn = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+        V = np.array([[-1, -1, 0], [2, -0.5, 0], [-0.3, 2, 0.0], [2, 2, 0.3]]) @ turn.T
+        q = (np.r_[rng.random(2) * 1e-6, 0.0]) @ turn.T
+        assert point_mesh_distance(V, np.array([[0, 1, 2], [1, 3, 2]]), q[None])[0] < 1e-12
+    corner_at_origin = np.array([[0.1, 0.7, 0.3], [0.0, 0.0, 0.0], [0.9, 0.2, 0.5]])
+    d, face = point_mesh_distance(corner_at_origin, np.array([[0, 1, 2]]), np.zeros((1, 3)), True)
+    assert d[0] == 0.0 and face[0] == 0
+
+
 def test_sample_surface_is_area_uniform_and_on_surface():
     V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [3, 0, 0], [3, 3, 0], [0, 3, 5]], dtype=float)
     F = np.array([[0, 1, 2], [3, 4, 5]])
