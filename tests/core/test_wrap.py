@@ -267,3 +267,5 @@ def test_once_the_step_cap_has_decayed_only_snaps_move_the_foil(monkeypatch):
     near = sim.level.obstacles.real_tree.query(x_old)[0] < 0.9 * SETTLE_SMOOTHING_REACH * edge
     assert near.mean() > 0.3
     assert moved[near & ~snapping].max() <= 8 * cap
+    far = ~near & ~snapping & ~sim.fixed
+    assert far.any() and moved[far].max() > 8 * cap   # the foil between the points still smooths
