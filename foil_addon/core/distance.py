@@ -115,10 +115,9 @@ def point_mesh_distance(V, F, Q, return_face: bool = False):
     # First the k nearest centroids of every size class, so that each query has its best over all
     # classes before any class fetches the centroids within best + r_max: a point far from a mesh
     # of mixed sizes (deep inside a convex hull) would otherwise fetch the faces of the small
-    # classes with the loose bound those alone give.
-    # The face of each class's nearest centroid bounds the distance from above: faces that cannot
-    # come within that bound are skipped from the start (the bound is not a result, so the face
-    # found is the same as without it, ties included).
+    # classes with the loose bound those alone give. Before that, the face of each class's nearest
+    # centroid bounds the distance from above, so faces that cannot come within it are skipped
+    # from the start (the bound is not a result: the face found is the same, ties included).
     nearest = []
     for members in _size_classes(rad):
         tree, r_max = cKDTree(cent[members]), rad[members].max()

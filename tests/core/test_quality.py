@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from foil_addon.core import clouds
+from foil_addon.core.distance import point_triangle_sq
 from foil_addon.core.quality import (bbox_diagonal, chamfer_hausdorff, degenerate_faces,
                                      edge_topology, enclosure, has_self_intersection,
                                      intersecting_faces, point_mesh_distance, sample_surface,
@@ -222,6 +223,13 @@ def test_distance_to_square_is_analytic():
     assert np.allclose(point_mesh_distance(V, F, Q), expect, atol=1e-12)
 
 
+def _brute_distances(V, F, Q):
+    """Distance from each query to every face, the smallest: the reference for the fast search."""
+    T = V[F]
+    return np.sqrt(np.array([point_triangle_sq(np.repeat(q[None], len(F), 0), T[:, 0], T[:, 1],
+                                               T[:, 2]).min() for q in Q]))
+
+
 def test_distance_to_sphere_and_brute_force_with_mixed_face_sizes():
     V, F = icosphere(4)
     rng = np.random.default_rng(2)
@@ -233,11 +241,7 @@ def test_distance_to_sphere_and_brute_force_with_mixed_face_sizes():
     V2 = np.vstack([V, [[3, -20, -20], [3, 20, -20], [3, 0, 30]]])
     F2 = np.vstack([F, [[len(V), len(V) + 1, len(V) + 2]]])
     got = point_mesh_distance(V2, F2, Q[:200])
-    from foil_addon.core.distance import point_triangle_sq
-    T = V2[F2]
-    brute = np.sqrt(np.array([point_triangle_sq(np.repeat(q[None], len(F2), 0), T[:, 0],
-                                                T[:, 1], T[:, 2]).min() for q in Q[:200]]))
-    assert np.allclose(got, brute, rtol=0, atol=1e-12)
+    assert np.allclose(got, _brute_distances(V2, F2, Q[:200]), rtol=0, atol=1e-12)
     assert face.min() >= 0
 
 
@@ -246,19 +250,15 @@ def test_distance_to_a_convex_hull_far_from_the_origin_matches_brute_force():
     # them: the bounds that skip faces (centroid ball, face plane) must skip no nearest face, and a
     # query on a vertex must get exactly 0 even where rounding makes the bounds a hair too tight.
     from scipy.spatial import ConvexHull
-
-    from foil_addon.core.distance import point_triangle_sq
     rng = np.random.default_rng(4)
     cloud = rng.normal(size=(400, 3)) * [3.0, 1.0, 0.3] + 1e3
     hull = ConvexHull(cloud)
     V, F = cloud, hull.simplices
     Q = np.vstack([rng.normal(size=(600, 3)) * [4.0, 1.5, 0.5] + 1e3, V[hull.vertices]])
     got, face = point_mesh_distance(V, F, Q, return_face=True)
-    T = V[F]
-    brute = np.array([point_triangle_sq(np.repeat(q[None], len(F), 0), T[:, 0], T[:, 1],
-                                        T[:, 2]).min() for q in Q])
-    assert np.allclose(got, np.sqrt(brute), rtol=0, atol=1e-9)
+    assert np.allclose(got, _brute_distances(V, F, Q), rtol=0, atol=1e-9)
     assert np.all(got[600:] == 0.0)
+    T = V[F]
     nearest = np.sqrt(point_triangle_sq(Q, T[face, 0], T[face, 1], T[face, 2]))
     assert np.array_equal(nearest, got)
 
