@@ -154,15 +154,22 @@ def snap(x: np.ndarray, fixed: np.ndarray, snapped_point: np.ndarray, taken: np.
 
 
 def tangential_smoothing(x: np.ndarray, normals: np.ndarray, free: np.ndarray, topo: Topology,
-                         lam: float) -> np.ndarray:
-    """Laplacian (umbrella) smoothing restricted to the tangent plane, fixed vertices excluded.
+                         lam: float, passes: int = 1) -> np.ndarray:
+    """The move of ``passes`` Laplacian (umbrella) passes restricted to the tangent plane, fixed
+    vertices excluded.
 
-    Moving only tangentially evens out the triangles without shrinking the foil.
+    Moving only tangentially evens out the triangles without shrinking the foil. Each pass moves
+    a vertex ``lam`` of the way to its neighbours' centroid, so one pass reaches about one ring;
+    the tangent planes (``normals``) stay those of ``x`` throughout.
     """
-    delta = (topo.adjacency @ x) / np.maximum(topo.degree, 1)[:, None] - x
-    delta -= np.einsum("ij,ij->i", delta, normals)[:, None] * normals
-    delta[~free] = 0.0
-    return lam * delta
+    inverse_degree = (1.0 / np.maximum(topo.degree, 1))[:, None]
+    y = x
+    for _ in range(passes):
+        delta = (topo.adjacency @ y) * inverse_degree - y
+        delta -= np.einsum("ij,ij->i", delta, normals)[:, None] * normals
+        delta[~free] = 0.0
+        y = y + lam * delta
+    return y - x
 
 
 def vertex_faces(topo: Topology) -> np.ndarray:

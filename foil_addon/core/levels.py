@@ -59,6 +59,7 @@ class Resolved:
     self_collision: bool
     smoothing: float
     smoothing_interval: int
+    smoothing_passes: int
     epsilon: float
 
     def in_cloud_units(self, params: FoilParams, scale: float) -> FoilParams:
@@ -80,6 +81,7 @@ def resolve_params(p: FoilParams, cloud: Cloud) -> Resolved:
         support_scale=p.support_radius / s if p.support_radius else None,
         support_edge_factor=3.0, self_collision=p.self_collision,
         smoothing=p.smoothing, smoothing_interval=p.smoothing_interval,
+        smoothing_passes=p.smoothing_passes,
         epsilon=p.epsilon / s if p.epsilon else 2e-4,
     )
 

@@ -79,6 +79,10 @@ class FoilParams:
     """Laplacian smoothing factor lambda in (0, 1); tangential, fixed vertices excluded. 0: off."""
     smoothing_interval: int = 1
     """Apply smoothing every this many iterations."""
+    smoothing_passes: int = 4
+    """Umbrella passes per smoothing step (our addition; the paper makes one). A pass evens the
+    triangles over about one ring of neighbours; where the sphere's lattice is stretched far
+    across a flattened foil (sparse pins) one pass a step leaves it stretched when the run ends."""
     edge_flips: bool = True
     """When the run ends, trade the shared edge of two triangles that meet at a shallow angle for
     the other diagonal where that raises their smaller angle (our addition: better triangles,
@@ -151,8 +155,8 @@ def validate(p: FoilParams) -> None:
         isinstance(p.min_angle, (int, float)) and 0 <= p.min_angle < 60,
         f"FoilParams.min_angle must be in [0, 60) degrees, got {p.min_angle!r}.",
     )
-    for name, low in (("smoothing_interval", 1), ("max_iterations", 1), ("record_every", 1),
-                      ("max_frames", 2)):
+    for name, low in (("smoothing_interval", 1), ("smoothing_passes", 1), ("max_iterations", 1),
+                      ("record_every", 1), ("max_frames", 2)):
         value = getattr(p, name)
         _check(isinstance(value, int) and not isinstance(value, bool) and value >= low,
                f"FoilParams.{name} must be an integer >= {low}, got {value!r}.")

@@ -179,3 +179,34 @@ def test_shrink_film_rest_lengths_keep_every_edge_pulling():
     assert (film < lengths).all()                          # the film's never do
     assert np.allclose(film[:2], 0.8 * lengths[:2])
     assert np.allclose(film[2:], paper[2:])                # longer edges are unchanged
+
+
+def test_tangential_smoothing_passes_reach_further_and_stay_in_the_tangent_plane():
+    from foil_addon.core.contact import tangential_smoothing
+    from foil_addon.core.mesh import vertex_normals
+    V, F = initial_foil(642, np.zeros(3), 1.0)
+    topo = Topology.from_faces(F, len(V))
+    normals = vertex_normals(V, topo)
+    free = np.ones(len(V), dtype=bool)
+    free[5] = False
+    x = V.copy()
+    x[0] += 0.05 * np.cross(normals[0], [0.0, 0.0, 1.0])     # one vertex slid along the sphere
+    four = tangential_smoothing(x, normals, free, topo, 0.5, 4)
+    # Every pass moves within the tangent planes of x, and never a fixed vertex.
+    assert np.abs(np.einsum("ij,ij->i", four, normals)).max() < 1e-12
+    assert not four[5].any()
+    # Four passes are four single passes in the same tangent planes.
+    y = x.copy()
+    for _ in range(4):
+        y += tangential_smoothing(y, normals, free, topo, 0.5)
+    np.testing.assert_allclose(x + four, y, atol=1e-12)
+    # The move is linear in the positions: what the slid vertex adds reaches its own ring in one
+    # pass, and two rings further in four.
+    def added(passes):
+        return np.linalg.norm(tangential_smoothing(x, normals, free, topo, 0.5, passes)
+                              - tangential_smoothing(V, normals, free, topo, 0.5, passes), axis=1)
+    rings = topo.adjacency + topo.adjacency @ topo.adjacency
+    beyond_one_ring = np.setdiff1d(np.arange(len(V)), np.append(topo.adjacency[0].indices, 0))
+    two_rings_out = np.setdiff1d(rings[0].indices, np.append(topo.adjacency[0].indices, 0))
+    assert added(1)[beyond_one_ring].max() < 1e-15
+    assert added(4)[two_rings_out].min() > 1e-6

@@ -75,19 +75,29 @@ def test_snapping_puts_at_most_one_vertex_on_a_point(box_result):
     assert np.all(box_result.snapped_point[~box_result.fixed] == -1)
 
 
-def test_four_coplanar_points_end_as_a_closed_foil_through_them():
-    points = clouds.paper_four_points().points
-    r = wrap(points, SMALL)
+@pytest.fixture(scope="module")
+def four_result():
+    return wrap(clouds.paper_four_points().points, SMALL)
+
+
+def test_four_coplanar_points_end_as_a_closed_foil_through_them(four_result):
+    points, r = clouds.paper_four_points().points, four_result
     assert_valid_foil(r, points)
     assert r.converged
     enclosed = quality.enclosure(r.vertices, r.faces, points, 1e-3 * quality.bbox_diagonal(points))
     assert enclosed.all()
 
 
-def test_four_coplanar_points_pillow_is_thin():
-    r = wrap(clouds.paper_four_points().points, SMALL)
-    extent = np.ptp(r.vertices, axis=0)
+def test_four_coplanar_points_pillow_is_thin(four_result):
+    extent = np.ptp(four_result.vertices, axis=0)
     assert extent.min() < 0.25 * extent.max()
+
+
+def test_four_coplanar_points_pillow_has_even_triangles(four_result):
+    # 45 degrees: ball pivoting's two open triangles over the four points. The sphere's lattice
+    # is stretched towards the four pins; one smoothing pass a step leaves it so (p5 39.9).
+    angles = quality.triangle_min_angles(four_result.vertices, four_result.faces)
+    assert np.percentile(angles, 5) >= 45.0
 
 
 def test_sphere_cloud_converges_valid():
