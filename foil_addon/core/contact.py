@@ -159,8 +159,9 @@ def tangential_smoothing(x: np.ndarray, normals: np.ndarray, free: np.ndarray, t
     vertices excluded.
 
     Moving only tangentially evens out the triangles without shrinking the foil. Each pass moves
-    a vertex ``lam`` of the way to its neighbours' centroid, so one pass reaches about one ring;
-    the tangent planes (``normals``) stay those of ``x`` throughout.
+    a vertex ``lam`` of the tangential way to its neighbours' centroid, so each pass reaches one
+    ring further. The tangent planes (``normals``) stay those of ``x`` throughout, so the summed
+    move is tangent to them and no normals are recomputed between passes.
     """
     inverse_degree = (1.0 / np.maximum(topo.degree, 1))[:, None]
     y = x

@@ -148,7 +148,7 @@ class FoilSimulation:
         if p.smoothing > 0 and self.iteration % p.smoothing_interval == 0:
             x += (self._smoothing_weight(x, settling, mean_edge)
                   * contact.tangential_smoothing(x, normals, free, lvl.topo, p.smoothing,
-                                                p.smoothing_passes))
+                                                 p.smoothing_passes))
         if p.self_collision:
             x += _clip_rows(contact.self_collision(x, normals, free, lvl.topo,
                                                    lvl.self_gap(mean_edge)), cap)

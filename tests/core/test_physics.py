@@ -3,8 +3,12 @@
 import numpy as np
 import pytest
 
+from scipy.sparse.csgraph import shortest_path
+
 from foil_addon.core import forces, integrate
-from foil_addon.core.mesh import Topology, enclosed_volume, subdivide_midpoint, unique_edges
+from foil_addon.core.contact import tangential_smoothing
+from foil_addon.core.mesh import (Topology, enclosed_volume, subdivide_midpoint, unique_edges,
+                                  vertex_normals)
 from foil_addon.core.sphere import fibonacci_sphere, initial_foil
 from foil_addon.core.topology import edge_topology
 
@@ -182,15 +186,13 @@ def test_shrink_film_rest_lengths_keep_every_edge_pulling():
 
 
 def test_tangential_smoothing_passes_reach_further_and_stay_in_the_tangent_plane():
-    from foil_addon.core.contact import tangential_smoothing
-    from foil_addon.core.mesh import vertex_normals
-    V, F = initial_foil(642, np.zeros(3), 1.0)
-    topo = Topology.from_faces(F, len(V))
+    V, topo = sphere_topo(642)
     normals = vertex_normals(V, topo)
     free = np.ones(len(V), dtype=bool)
-    free[5] = False
+    free[5] = False                                           # in vertex 0's ring
+    slide = np.cross(normals[0], [1.0, 0.0, 0.0])
     x = V.copy()
-    x[0] += 0.05 * np.cross(normals[0], [0.0, 0.0, 1.0])     # one vertex slid along the sphere
+    x[0] += 0.05 * slide / np.linalg.norm(slide)              # a third of an edge along the sphere
     four = tangential_smoothing(x, normals, free, topo, 0.5, 4)
     # Every pass moves within the tangent planes of x, and never a fixed vertex.
     assert np.abs(np.einsum("ij,ij->i", four, normals)).max() < 1e-12
@@ -200,13 +202,11 @@ def test_tangential_smoothing_passes_reach_further_and_stay_in_the_tangent_plane
     for _ in range(4):
         y += tangential_smoothing(y, normals, free, topo, 0.5)
     np.testing.assert_allclose(x + four, y, atol=1e-12)
-    # The move is linear in the positions: what the slid vertex adds reaches its own ring in one
-    # pass, and two rings further in four.
-    def added(passes):
-        return np.linalg.norm(tangential_smoothing(x, normals, free, topo, 0.5, passes)
-                              - tangential_smoothing(V, normals, free, topo, 0.5, passes), axis=1)
-    rings = topo.adjacency + topo.adjacency @ topo.adjacency
-    beyond_one_ring = np.setdiff1d(np.arange(len(V)), np.append(topo.adjacency[0].indices, 0))
-    two_rings_out = np.setdiff1d(rings[0].indices, np.append(topo.adjacency[0].indices, 0))
-    assert added(1)[beyond_one_ring].max() < 1e-15
-    assert added(4)[two_rings_out].min() > 1e-6
+    # The move is linear in the positions: what the slid vertex adds reaches one ring further
+    # with each pass, and no further.
+    rings = shortest_path(topo.adjacency, unweighted=True, indices=0)
+    for passes in (1, 4):
+        added = np.linalg.norm(tangential_smoothing(x, normals, free, topo, 0.5, passes)
+                               - tangential_smoothing(V, normals, free, topo, 0.5, passes), axis=1)
+        assert added[rings == passes].max() > 1e-6
+        assert added[rings > passes].max() < 1e-15

@@ -103,6 +103,7 @@ def params(draw, diagonal: float):
         self_collision=draw(st.booleans()),
         smoothing=draw(st.floats(0, 0.99)),
         smoothing_interval=draw(st.integers(1, 10)),
+        smoothing_passes=draw(st.integers(1, 8)),
         edge_flips=draw(st.booleans()),
         min_angle=draw(st.floats(0, 59)),
         epsilon=draw(_optional(length)),
