@@ -93,7 +93,7 @@ def point_mesh_distance(V, F, Q, return_face: bool = False):
         with a margin for its rounding) may exceed it.
         """
         q = Q[rows]
-        limit = (np.minimum(best, bound)[rows] * (1 + 1e-9)
+        limit = (np.minimum(best[rows], bound[rows]) * (1 + 1e-9)
                  + _ROUNDING * (np.abs(q).max(axis=1) + scale[cand]))
         gap = q - cent[cand]
         keep = np.sqrt(_dot(gap, gap)) - rad[cand] <= limit
