@@ -30,7 +30,7 @@ from dataclasses import dataclass
 from math import ceil
 from types import SimpleNamespace
 
-from .levels import plan_levels
+from .levels import SPLIT_GROWTH, plan_levels, planned_vertices
 from .params import FoilParams
 
 GIB = 1 << 30
@@ -68,13 +68,11 @@ def _size(n_bytes: float) -> str:
 
 
 def final_vertices(n_points: int, params: FoilParams) -> int:
-    """Vertices of the finest level: the core's own plan (it only needs the point count), and
-    each midpoint subdivision of a closed triangle mesh turns V vertices into 4 V - 6."""
+    """Vertices of the finest level at most: the core's own plan (it only needs the point count)
+    and, with splits, the growth they may add."""
     plan = plan_levels(params, SimpleNamespace(points=range(n_points)))
-    vertices = plan.resolution
-    for _ in range(plan.subdivisions):
-        vertices = 4 * vertices - 6
-    return vertices
+    vertices = planned_vertices(plan, plan.subdivisions)
+    return int(vertices * SPLIT_GROWTH) if params.split_length else vertices
 
 
 def recorded_frames(params: FoilParams, levels: int = 1) -> tuple[int, int]:

@@ -35,6 +35,7 @@ GIVE_UP = 3         # whole steps undone in a row before the points to blame are
 SHEET_CANDIDATES = 6   # nearest foil vertices looked at for a second sheet (a foil has >= 12)
 SHEET_SLACK = 0.5      # foil edges: how much farther than the nearest a second sheet's vertex may be
 FOLDED_FAN_COS = 0.3   # a vertex with a face this far off its normal (~73 degrees) folds over
+NARROW_FAN = 6         # a vertex with fewer faces (a split's midpoint) is searched with the next
 
 
 def dot(u, v):
@@ -368,13 +369,16 @@ class Containment:
         sheet. Where the foil folds over at ``v`` or at the second nearest vertex (a sharp ridge
         or tent), the folded part undercuts ``v``'s faces: failing another sheet, the second
         nearest vertex is searched there even as ``v``'s neighbour (a sparse star prism lost a
-        point beneath such a ridge once ``folds`` allowed creases of 134 degrees).
+        point beneath such a ridge once ``folds`` allowed creases of 134 degrees). So it is where
+        ``v`` has fewer than NARROW_FAN faces: the midpoint of a split edge has four, and a face
+        just beyond them folded over them let a 2k Suzanne's point out unseen.
         """
         others = near[:, 1:]
         close = gap[:, 1:] <= gap[:, :1] + SHEET_SLACK * self.edge
         candidate = close & (self.ring[v][:, None, :] != others[:, :, None]).all(axis=2)
+        narrow = self.level[0].degree[v] < NARROW_FAN
         candidate[:, 0] |= (~candidate.any(axis=1) & close[:, 0]
-                            & (folded[v] | folded[others[:, 0]]))
+                            & (folded[v] | folded[others[:, 0]] | narrow))
         rows = np.flatnonzero(candidate.any(axis=1))
         return rows, others[rows, np.argmax(candidate[rows], axis=1)]
 

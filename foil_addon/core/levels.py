@@ -100,6 +100,19 @@ def plan_levels(p: FoilParams, cloud: Cloud) -> Plan:
     return Plan(resolution, subdivisions, target)
 
 
+SPLIT_GROWTH = 1.5              # a level's splits add at most half its planned vertices
+SPLIT_DEGREE = 9                # and give no vertex more neighbours than this
+
+
+def planned_vertices(plan: Plan, index: int) -> int:
+    """Vertices of level ``index`` before any split: each midpoint subdivision of a closed triangle
+    mesh turns V vertices into 4 V - 6."""
+    vertices = plan.resolution
+    for _ in range(index):
+        vertices = 4 * vertices - 6
+    return vertices
+
+
 @dataclass
 class Level:
     """One resolution of the foil: its topology and what the steps at this resolution use."""
@@ -130,6 +143,27 @@ class Level:
         return (f"stopped before the dynamics diverged: time_step={self.dt:.3g} is above the stable "
                 f"bound {limit:.3g} ({bound} for this stiffness and mass{why}). Lower time_step, "
                 f"or leave time_step and damping unset for the stable defaults.")
+
+    def split_degree(self, r: "Resolved") -> int:
+        """The largest vertex degree splits may create: SPLIT_DEGREE, or less where the user's
+        explicit-Euler time step would no longer meet the CFL bound (which grows with the degree,
+        ``forces.omega_max``)."""
+        degree = max(SPLIT_DEGREE, int(self.topo.degree.max()))
+        if r.time_step is None or r.integrator != "euler":
+            return degree
+        # omega_max^2 = 2 k D / m for the level's springs (k_ij / L_ij = k): dt <= 2 / omega_max.
+        allowed = int(2.0 * r.mass / (r.stiffness * self.dt ** 2))
+        return max(int(self.topo.degree.max()), min(degree, allowed))
+
+    def retime(self, r: "Resolved") -> None:
+        """After splits: the CFL bound of the new topology, and the default explicit-Euler step
+        and damping under it (a retreat's halving kept)."""
+        rest = np.full(len(self.topo.edges), r.rest_length_ratio * self.foil_spacing)
+        self.cfl = 2.0 / forces.omega_max(self.topo, rest, r.stiffness * rest, r.mass)
+        if r.integrator == "euler" and r.time_step is None and self.dt > 0.9 * self.cfl:
+            self.dt = 0.9 * self.cfl
+            if r.damping is None:
+                self.damping = min(2.0 * np.sqrt(r.stiffness * r.mass), r.mass / self.dt)
 
     def self_gap(self, mean_edge: float) -> float:
         return 0.75 * mean_edge

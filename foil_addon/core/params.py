@@ -83,6 +83,11 @@ class FoilParams:
     """Umbrella passes per smoothing step (our addition; the paper makes one). A pass evens the
     triangles over about one ring of neighbours; where the sphere's lattice is stretched far
     across a flattened foil (sparse pins) one pass a step leaves it stretched when the run ends."""
+    split_length: float = 1.5
+    """Refinement between subdivisions (our addition): every ten iterations, an edge longer than
+    this many times the level's mean edge at its start is split at its midpoint (the surface
+    does not move), where the foil is stretched into concave parts and its long edges cut the
+    corners. Each level grows by at most half its vertices. 0: off, the paper's uniform levels."""
     edge_flips: bool = True
     """When the run ends, trade the shared edge of two triangles that meet at a shallow angle for
     the other diagonal where that raises their smaller angle (our addition: better triangles,
@@ -150,6 +155,12 @@ def validate(p: FoilParams) -> None:
     _check(
         isinstance(p.smoothing, (int, float)) and 0 <= p.smoothing < 1,
         f"FoilParams.smoothing (Laplacian lambda) must be in [0, 1), got {p.smoothing!r}.",
+    )
+    _check(
+        isinstance(p.split_length, (int, float)) and not isinstance(p.split_length, bool)
+        and (p.split_length == 0 or 1.2 <= p.split_length <= 100),
+        f"FoilParams.split_length (in mean edges) must be 0 (off) or in [1.2, 100], "
+        f"got {p.split_length!r}; shorter would split the new halves again.",
     )
     _check(
         isinstance(p.min_angle, (int, float)) and 0 <= p.min_angle < 60,

@@ -12,12 +12,12 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from . import attraction, budget, contact, flips, forces, integrate, parallel
+from . import attraction, budget, contact, flips, forces, integrate, parallel, refine
 from .cloud import Cloud, validate_points
 from .containment import Containment
 from .crossings import CLOSE_EDGES, close_face_pairs, crossing_guard
 from .folds import fold_guard
-from .levels import Level, plan_levels, resolve_params
+from .levels import SPLIT_GROWTH, Level, plan_levels, planned_vertices, resolve_params
 from .intersect import has_self_intersection
 from .mesh import (Topology, edge_lengths, enclosed_volume, face_normals_areas, row_columns,
                    subdivide_midpoint, vertex_normals)
@@ -74,6 +74,8 @@ class FoilSimulation:
         self.taken = np.zeros(len(self.cloud.points), dtype=bool)
         self.iteration = 0
         self.level_index = 0
+        self.stage = 0              # topology changes so far (subdivisions and splits)
+        self.splits = 0             # edges split between subdivisions (``refine``)
         self.done = False
         self.converged = False
         self.message = ""
@@ -219,6 +221,9 @@ class FoilSimulation:
             self.done = True
             self.message = (f"stopped at max_iterations={self.params.max_iterations} before the "
                             f"epsilon test was met; raise max_iterations or epsilon.")
+        elif (self._checkpoint[0] == self.iteration and self.params.split_length
+              and self._settling() == 1.0):    # a state just validated, and not yet settling
+            topology_changed = self._split_long_edges()
         if self.done and self.params.edge_flips:
             self._flip_edges()
         self._record(force=self.done or topology_changed)
@@ -322,12 +327,12 @@ class FoilSimulation:
         return True
 
     def _checkpoint_now(self) -> None:
-        self._checkpoint = (self.iteration, self.level_index, self.x.copy(), self.fixed.copy(),
+        self._checkpoint = (self.iteration, self.stage, self.x.copy(), self.fixed.copy(),
                             self.snapped_point.copy(), self.taken.copy())
 
     def _rollback(self) -> None:
-        iteration, level, x, fixed, snapped_point, taken = self._checkpoint
-        if level != self.level_index:      # never happens: every level starts valid
+        iteration, stage, x, fixed, snapped_point, taken = self._checkpoint
+        if stage != self.stage:      # never happens: every topology starts from a valid state
             return
         self.x, self.fixed, self.snapped_point, self.taken = x, fixed, snapped_point, taken
         self.v = np.zeros_like(self.x)
@@ -349,19 +354,47 @@ class FoilSimulation:
             return False
         self._record(force=True)
         faces, prolong = subdivide_midpoint(self.level.topo.faces, len(self.x))
-        self._prolongations.append(prolong)
-        self.x = prolong @ self.x
+        self._refine_state(prolong)
         self.v = np.zeros_like(self.x)
-        n_new = len(self.x) - len(self.fixed)
-        self.fixed = np.concatenate([self.fixed, np.zeros(n_new, dtype=bool)])
-        self._crowded = (prolong @ self._crowded.astype(float)) > 0   # and what lies between
-        self.snapped_point = np.concatenate([self.snapped_point, np.full(n_new, -1, dtype=np.int64)])
         self.level_index += 1
         self._enter_level(faces)
         self._checkpoint_now()   # subdividing a valid foil keeps it valid: no test needed
         self._retreats = 0
         self._level_start = self.iteration
         self._window = []
+        return True
+
+    def _refine_state(self, prolong: sp.csr_matrix) -> None:
+        """The state on a refined topology whose new vertices (appended) are midpoints: a
+        subdivision's or splits'. The history gains the map, so it still reaches the final mesh."""
+        self._prolongations.append(prolong)
+        self.stage += 1
+        self.x = prolong @ self.x
+        self.v = prolong @ self.v
+        n_new = len(self.x) - len(self.fixed)
+        self.fixed = np.concatenate([self.fixed, np.zeros(n_new, dtype=bool)])
+        self._crowded = (prolong @ self._crowded.astype(float)) > 0   # and what lies between
+        self.snapped_point = np.concatenate([self.snapped_point, np.full(n_new, -1, dtype=np.int64)])
+        self._window = [prolong @ x for x in self._window]
+
+    def _split_long_edges(self) -> bool:
+        """Split the level's stretched edges (``refine``); the foil's surface stays where it is,
+        so the state just validated stays valid and the checkpoint moves onto the new topology."""
+        lvl = self.level
+        room = int(SPLIT_GROWTH * planned_vertices(self.plan, self.level_index)) - len(self.x)
+        split = refine.split_long_edges(self.x, lvl.topo.faces, lvl.topo.degree,
+                                        self.params.split_length
+                                        * max(lvl.foil_spacing, self.cloud.spacing),
+                                        lvl.split_degree(self.resolved), room)
+        if split is None:
+            return False
+        faces, prolong = split
+        self.splits += prolong.shape[0] - prolong.shape[1]
+        self._refine_state(prolong)
+        lvl.set_topology(Topology.from_faces(faces, len(self.x)))
+        lvl.retime(self.resolved)
+        self.containment.enter_level(lvl.topo, lvl.around, self.x)
+        self._checkpoint_now()
         return True
 
     def _edge_stiffness(self, rest: np.ndarray) -> np.ndarray:
@@ -404,34 +437,34 @@ class FoilSimulation:
         """For each recorded level, the sparse rows that give the current topology's vertices
         ``ids`` from that level's vertices: the prolongations of the subdivisions since."""
         picks = {}
-        for level in sorted({level for level, _ in self._frames}):
+        for stage in sorted({stage for stage, _ in self._frames}):
             pick = sp.identity(len(self.x), format="csr")[ids]
-            for prolong in reversed(self._prolongations[level:]):
+            for prolong in reversed(self._prolongations[stage:]):
                 pick = pick @ prolong
-            picks[level] = pick.tocsr()
+            picks[stage] = pick.tocsr()
         return picks
 
     def _history(self, ids: np.ndarray):
         """Positions of the current topology's vertices ``ids`` in each recorded frame: the
         frames of coarser levels through the prolongations of the subdivisions since (exact)."""
         picks = self._picks(ids)
-        for level, frame in self._frames:
-            yield picks[level] @ frame.astype(np.float64)
+        for stage, frame in self._frames:
+            yield picks[stage] @ frame.astype(np.float64)
 
     def _supports(self, ids: np.ndarray) -> list[np.ndarray | None]:
         """For each recorded frame, the (u, 3) vertices of its level (-1 padded) that the
         vertices ``ids`` are midpoint combinations of (the frame's face they lie in), or None
         for frames of the current topology; one array per level, shared by its frames."""
-        supports = {level: None if level == self.level_index else row_columns(pick)
-                    for level, pick in self._picks(ids).items()}
-        return [supports[level] for level, _ in self._frames]
+        supports = {stage: None if stage == self.stage else row_columns(pick)
+                    for stage, pick in self._picks(ids).items()}
+        return [supports[stage] for stage, _ in self._frames]
 
     # -- recording ------------------------------------------------------------------------------
     def _record(self, force: bool = False) -> None:
         if not force and self.iteration % self._stride != 0:
             return
         if self._stats["iteration"] and self._stats["iteration"][-1] == self.iteration \
-                and self._stats["level"][-1] == self.level_index:
+                and self._frames[-1][0] == self.stage:
             return
         lvl = self.level
         lengths = edge_lengths(self.x, lvl.topo.edges)
@@ -445,7 +478,7 @@ class FoilSimulation:
         energy = (forces.spring_energy(self.x, lvl.topo, rest, self._edge_stiffness(rest),
                                        self.resolved.tension_only)
                   + lvl.pressure * enclosed_volume(self.x, lvl.topo.faces))
-        self._frames.append((self.level_index, self.positions.astype(np.float32)))
+        self._frames.append((self.stage, self.positions.astype(np.float32)))
         scale = self.cloud.scale
         for key, value in (("iteration", self.iteration), ("level", self.level_index),
                            ("max_displacement", min(self._last_displacement, 1e300) * scale),

@@ -222,3 +222,27 @@ def test_a_point_over_one_sheet_of_a_pillow_is_judged_by_that_sheet():
     assert (nearest_only[outside] > 0).any()     # the nearest vertex alone misreads some
     depth = guard._test(x, np.arange(len(points))).depth
     assert np.array_equal(depth < 0, outside)
+
+
+def test_a_point_nearest_a_split_midpoint_is_judged_against_the_next_vertex_too(monkeypatch):
+    """A foil captured from a run (2k noisy bunny, splits on): the point's nearest vertex is a
+    split edge's midpoint with five faces, and its closest face lies just beyond them. The faces
+    around that vertex alone read the point 3.6e-3 inside, while it is 1.1e-3 outside, and the
+    guard let it go; narrow fans are now searched with the second nearest vertex as well."""
+    from pathlib import Path
+    from foil_addon.core import containment
+    data = np.load(Path(__file__).parent / "data" / "narrow_fan.npz")
+    x, faces, point = data["x"], data["faces"].astype(np.int64), data["point"][None]
+    topo = Topology.from_faces(faces, len(x))
+    exact = point_mesh_distance(x, faces, point)[0]
+    assert winding_numbers_exact(x, faces, point)[0] < 0.5     # outside, by this much:
+    assert 1e-3 < exact < 1.2e-3
+
+    def depth():
+        guard = Containment(point, 1e-4)
+        guard.enter_level(topo, vertex_faces(topo), x)
+        return guard.depth[0]
+
+    assert depth() == pytest.approx(-exact, rel=1e-9)
+    monkeypatch.setattr(containment, "NARROW_FAN", 5)   # the rule before: a five-face fan alone
+    assert depth() > 3e-3

@@ -183,6 +183,7 @@ def test_bad_points_raise_a_clear_value_error(points, words):
     ("pressure", -1.0), ("stiffness", 0.0), ("epsilon", 0.0), ("epsilon", -1e-3),
     ("smoothing", 1.5), ("max_iterations", 0), ("integrator", "rk4"), ("resolution", 3),
     ("time_step", float("nan")), ("distance_factor_strength", -1.0), ("smoothing_passes", 0),
+    ("split_length", 1.0), ("split_length", -2.0),
 ])
 def test_bad_parameters_name_the_field(field, value):
     with pytest.raises(ValueError, match=field):

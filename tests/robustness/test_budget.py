@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from foil_addon.core import FoilParams, FoilSimulation, budget, wrap
+from foil_addon.core.levels import SPLIT_GROWTH
 
 
 def test_two_million_points_are_refused_up_front_saying_how_to_proceed():
@@ -52,7 +53,8 @@ def test_a_run_whose_recording_was_cut_says_so(monkeypatch):
 def test_a_long_recording_is_estimated_with_its_stride():
     est = budget.estimate(5000, FoilParams(target_vertices=50_000, max_iterations=1000,
                                            max_frames=1010), shape_keys=True)
-    assert 1001 < est.frames <= 1011 and est.stride == 1 and 45_000 < est.vertices < 55_000
+    assert 1001 < est.frames <= 1011 and est.stride == 1
+    assert 45_000 * SPLIT_GROWTH < est.vertices < 55_000 * SPLIT_GROWTH   # the splits' room too
     assert est.recording == est.frames * est.vertices * (budget.BYTES_PER_FRAME_VERTEX
                                                          + budget.SHAPE_KEY_BYTES_PER_VERTEX)
     assert "one every 1 iteration" in est.describe() and "GiB" in est.describe()
@@ -62,10 +64,17 @@ def test_a_long_recording_is_estimated_with_its_stride():
                                 dict(target_vertices=3000), dict(resolution=500, subdivisions=0)])
 def test_the_vertex_count_is_the_simulations_own(kw):
     points = np.random.default_rng(0).normal(size=(3000, 3))
-    sim = FoilSimulation(points, FoilParams(**kw, epsilon=100.0))  # every level ends at once
+    unsplit = FoilSimulation(points, FoilParams(**kw, epsilon=100.0, split_length=0.0))
+    while not unsplit.done:        # every level ends at once
+        unsplit.step()
+    assert budget.final_vertices(len(points), unsplit.params) == len(unsplit.positions)
+    # With splits the estimate leaves them their room, and a real run stays within it.
+    sim = FoilSimulation(points, FoilParams(**kw, max_iterations=120))
     while not sim.done:
         sim.step()
-    assert budget.final_vertices(len(points), sim.params) == len(sim.positions)
+    assert len(sim.positions) <= budget.final_vertices(len(points), sim.params)
+    assert budget.final_vertices(len(points), sim.params) \
+        == int(SPLIT_GROWTH * budget.final_vertices(len(points), unsplit.params))
 
 
 def test_the_frame_count_and_stride_bound_the_recorder():
