@@ -35,7 +35,8 @@ GIVE_UP = 3         # whole steps undone in a row before the points to blame are
 SHEET_CANDIDATES = 6   # nearest foil vertices looked at for a second sheet (a foil has >= 12)
 SHEET_SLACK = 0.5      # foil edges: how much farther than the nearest a second sheet's vertex may be
 FOLDED_FAN_COS = 0.3   # a vertex with a face this far off its normal (~73 degrees) folds over
-NARROW_FAN = 6         # a vertex with fewer faces (a split's midpoint) is searched with the next
+NARROW_FAN = 6         # a vertex with fewer faces (a split's midpoint) is searched with the faces
+                       # across its fan's rim too
 
 
 def dot(u, v):
@@ -222,17 +223,48 @@ def _closest_around(frames, around, points, nearest):
     return closest, feature, face
 
 
-def signed_depths(x, topo, around, face_edges, edge_faces, points, nearest) -> Depths:
+def wide_fans(topo: Topology, around: np.ndarray, face_edges: np.ndarray,
+              edge_faces: np.ndarray) -> np.ndarray:
+    """(n, d) candidate faces of each vertex for ``signed_depths``: its fan, -1 padded, and for a
+    vertex with fewer than NARROW_FAN faces also the face across each rim edge of its fan.
+
+    A narrow fan (the midpoint of a split edge has four faces) covers little around its vertex,
+    and a point whose nearest vertex it is can be closest to a face just beyond it while the fan's
+    closest feature lies inside one of its faces, where no walk starts: a 2k Suzanne, a noisy 2k
+    bunny and a sparse hostile cloud each let a point out that way once edges were split."""
+    narrow = np.flatnonzero(topo.degree < NARROW_FAN)
+    width = max(around.shape[1], 2 * (NARROW_FAN - 1))
+    table = np.full((len(around), width), -1, dtype=np.int64)
+    table[:, :around.shape[1]] = around
+    if len(narrow) == 0:
+        return table
+    fan = around[narrow]
+    valid = fan >= 0
+    f = np.where(valid, fan, 0)
+    corner = np.argmax(topo.faces[f] == narrow[:, None, None], axis=2)
+    rim = np.take_along_axis(face_edges[f], ((corner + 1) % 3)[..., None], axis=2)[..., 0]
+    pair = edge_faces[rim]
+    across = np.where(valid, np.where(pair[..., 0] == f, pair[..., 1], pair[..., 0]), -1)
+    rows = np.concatenate([fan, across], axis=1)
+    rows = np.take_along_axis(rows, np.argsort(rows < 0, axis=1, kind="stable"), axis=1)
+    table[narrow] = rows[:, :width]
+    return table
+
+
+def signed_depths(x, topo, around, face_edges, edge_faces, points, nearest,
+                  candidates=None) -> Depths:
     """Signed distances of ``points`` to the foil, and the face each is closest to.
 
-    ``nearest`` is each point's nearest foil vertex: the faces around it are the candidates. Where
+    ``nearest`` is each point's nearest foil vertex: the faces around it (``candidates``, by
+    default ``around``; ``wide_fans`` for the guard) are the candidates. Where
     the closest feature found is on the far rim of those faces (a corner or edge away from the
     vertex), a face beyond it may be closer, and the sign could be wrong: the search moves on to
     the faces around that feature's corner nearest to the point (WALK_STEPS times at most).
     ``face_edges`` and ``edge_faces`` are ``mesh.face_edge_index`` and ``mesh.edge_face_pairs``.
     """
     frames = FaceFrames(x, topo.faces)
-    closest, feat, f = _closest_around(frames, around, points, nearest)
+    candidates = around if candidates is None else candidates
+    closest, feat, f = _closest_around(frames, candidates, points, nearest)
     at = np.array(nearest, dtype=np.int64, copy=True)
     for _ in range(WALK_STEPS):
         corners = topo.faces[f]
@@ -244,7 +276,8 @@ def signed_depths(x, topo, around, face_edges, edge_faces, points, nearest) -> D
             break
         gaps = np.linalg.norm(x[corners[rim]] - points[rim, None, :], axis=2)
         at[rim] = corners[rim, np.argmin(gaps, axis=1)]
-        closest[rim], feat[rim], f[rim] = _closest_around(frames, around, points[rim], at[rim])
+        closest[rim], feat[rim], f[rim] = _closest_around(frames, candidates, points[rim],
+                                                          at[rim])
     normal = feature_normals(x, topo, around, face_edges, edge_faces, f, feat, topo.faces[f])
     gap = points - closest
     d = np.linalg.norm(gap, axis=1)
@@ -292,7 +325,9 @@ class Containment:
         may date from long before (a point far inside is not tested while the foil travels
         towards it), and the travel that would have called for their test starts over here."""
         face_edges = face_edge_index(topo)
-        self.level = (topo, around, face_edges, edge_face_pairs(face_edges, len(topo.edges)))
+        edge_faces = edge_face_pairs(face_edges, len(topo.edges))
+        self.level = (topo, around, face_edges, edge_faces)
+        self.candidates = wide_fans(topo, around, face_edges, edge_faces)
         self.ring = neighbour_table(topo)
         self.travel = np.zeros(topo.n_vertices)
         self.edge = float(edge_lengths(x, topo.edges).mean())
@@ -329,9 +364,21 @@ class Containment:
         corners = faces[face]
         gaps = np.linalg.norm(x[corners] - p[:, None, :], axis=2)
         start = corners[np.arange(len(ids)), np.argmin(gaps, axis=1)]
-        found = signed_depths(x, *self.level, p, start)
+        found = self._depths(x, p, start)
         self.nearest[ids] = start
         return found
+
+    def _depths(self, x, points, starts):
+        """``signed_depths`` from the vertices ``starts``: over their fans, or over ``wide_fans``
+        where a start's fan is narrow (only those points pay for the wider search)."""
+        narrow = self.level[0].degree[starts] < NARROW_FAN
+        if not narrow.any():
+            return signed_depths(x, *self.level, points, starts)
+        depth, face = np.empty(len(points)), np.empty(len(points), dtype=np.int64)
+        for rows, candidates in ((~narrow, None), (narrow, self.candidates)):
+            found = signed_depths(x, *self.level, points[rows], starts[rows], candidates)
+            depth[rows], face[rows] = found
+        return Depths(depth, face)
 
     def _test(self, x, ids, folded=None):
         """Signed depths of points ``ids`` and their closest faces; updates their nearest vertex.
@@ -348,8 +395,8 @@ class Containment:
         v = near[:, 0]
         folded = self._folded_fans(x) if folded is None else folded
         rows, second = self._second_sheet(v, gap, near, folded)
-        found = signed_depths(x, *self.level, np.concatenate([p, p[rows]]),
-                              np.concatenate([v, second]))    # one pass for both sheets
+        found = self._depths(x, np.concatenate([p, p[rows]]),
+                             np.concatenate([v, second]))    # one pass for both sheets
         n = len(ids)
         depth, face = found.depth[:n], found.face[:n]
         closer = np.abs(found.depth[n:]) < np.abs(depth[rows])
@@ -369,16 +416,13 @@ class Containment:
         sheet. Where the foil folds over at ``v`` or at the second nearest vertex (a sharp ridge
         or tent), the folded part undercuts ``v``'s faces: failing another sheet, the second
         nearest vertex is searched there even as ``v``'s neighbour (a sparse star prism lost a
-        point beneath such a ridge once ``folds`` allowed creases of 134 degrees). So it is where
-        ``v`` has fewer than NARROW_FAN faces: the midpoint of a split edge has four, and a face
-        just beyond them folded over them let a 2k Suzanne's point out unseen.
+        point beneath such a ridge once ``folds`` allowed creases of 134 degrees).
         """
         others = near[:, 1:]
         close = gap[:, 1:] <= gap[:, :1] + SHEET_SLACK * self.edge
         candidate = close & (self.ring[v][:, None, :] != others[:, :, None]).all(axis=2)
-        narrow = self.level[0].degree[v] < NARROW_FAN
         candidate[:, 0] |= (~candidate.any(axis=1) & close[:, 0]
-                            & (folded[v] | folded[others[:, 0]] | narrow))
+                            & (folded[v] | folded[others[:, 0]]))
         rows = np.flatnonzero(candidate.any(axis=1))
         return rows, others[rows, np.argmax(candidate[rows], axis=1)]
 
@@ -411,7 +455,9 @@ class Containment:
             swept = self.sweep + float(step.max(initial=0.0)) - self.sweep_stamp
             near |= (self.depth > self.deep) & (self.depth - swept <= self.allowance)
         else:
-            near = changed[self.ring].any(axis=1)[self.nearest]
+            ring = changed[self.ring].any(axis=1)
+            near = np.where(topo.degree[self.nearest] < NARROW_FAN,
+                            ring[self.ring].any(axis=1)[self.nearest], ring[self.nearest])
         due = np.flatnonzero(near & ~self.lost & ~skip)
         before = self._near(self.travel, np.min)   # conservative stamp: this step counts again
         # A point may end a step a hair outside (under the allowance, or when putting faces back
@@ -464,7 +510,11 @@ class Containment:
             moved[rows] = np.linalg.norm(x[rows] - put_back, axis=1)
             x[rows] = put_back
             back |= moved > 0
-            margin -= moved[self.ring].max(axis=1)[self.nearest[due]]
+            # A narrow fan's point may lie by a face across its rim: two rings can move it.
+            ring = moved[self.ring].max(axis=1)
+            start = self.nearest[due]
+            margin -= np.where(topo.degree[start] < NARROW_FAN,
+                               ring[self.ring].max(axis=1)[start], ring[start])
             again = np.flatnonzero(margin < 0)
         if bad.any():      # still outside after every stage, or out of rounds
             x[:] = x_old
