@@ -90,11 +90,11 @@ class Tier:
 # fit: they run with --all (the series alone: report.SCALING_COMMAND), and the default run gives their time to the foil's 20k clouds (40-90 s
 # each), so that the 20k comparison covers every cloud.
 TIERS = (
-    Tier("2k", 2_000, 0.0, ALL_METHODS, 85, 130),
-    Tier("2k-noisy", 2_000, 0.005, ALL_METHODS, 35, 30, tag="2k-noisy"),
+    Tier("2k", 2_000, 0.0, ALL_METHODS, 85, 180),
+    Tier("2k-noisy", 2_000, 0.005, ALL_METHODS, 35, 50, tag="2k-noisy"),
     Tier("20k", 20_000, 0.0, ("foil", "cgal_wrap_2x", "cgal_wrap_4x", "o3d_poisson", "o3d_bpa", "hull"),
-         190, 350, tag="20k"),
-    Tier("20k-models", 20_000, 0.0, ("foil", "cgal_wrap_4x"), 15, 110, tag="20k-models"),
+         190, 420, tag="20k"),
+    Tier("20k-models", 20_000, 0.0, ("foil", "cgal_wrap_4x"), 15, 160, tag="20k-models"),
     Tier("200k", 200_000, 0.0, ("hull", "cgal_wrap_4x", "o3d_poisson"), 80, 0, tag="200k"),
 )
 METRICS_BUDGET_S = 400  # the figures of every mesh, two at a time (untimed), after the timed runs
@@ -105,9 +105,10 @@ SCALING = {"tag": "scaling", "n": 200_000, "targets": (10_000, 40_000, 160_000),
 
 # Wall-clock limit (seconds) for one method on one cloud, and for the figures of one mesh.
 # The peers stay far below these (at most ~60 s, CGAL at 200k); they bound a stuck foil, so that one
-# slow cloud cannot use up its tier's whole budget. The foil's slowest 2k clouds take 21-31 s (the
-# spot hit a 30 s limit once), hence 45 s there.
-TIMEOUT_BY_SIZE = {None: 30, 2_000: 45, 20_000: 130, 200_000: 240}
+# slow cloud cannot use up its tier's whole budget. The foil's slowest 2k clouds took 21-31 s (the
+# spot hit a 30 s limit once), and the splits (split_length) made its runs up to 1.5 times longer
+# (the 20k spot 1.9 times), hence 60 s there and 200 s at 20k; the foil's budgets grew with them.
+TIMEOUT_BY_SIZE = {None: 30, 2_000: 60, 20_000: 200, 200_000: 240}
 SCALING_TIMEOUT = 600   # the 160k run took 223 s once and passed 240 s the next time
 
 # --quick: what CI runs (under 3 minutes): the foil, CGAL alpha wrapping and the hull at 2,000 points.

@@ -69,10 +69,14 @@ def _size(n_bytes: float) -> str:
 
 def final_vertices(n_points: int, params: FoilParams) -> int:
     """Vertices of the finest level at most: the core's own plan (it only needs the point count)
-    and, with splits, the growth they may add."""
+    and, with splits, the growth they may add. Splits stop at SPLIT_GROWTH times a level's
+    planned count; a subdivision of a coarser level that reached its cap may start 3 above the
+    next cap, and 4 e + 3 after an excess e, hence 4^levels - 1 in all."""
     plan = plan_levels(params, SimpleNamespace(points=range(n_points)))
     vertices = planned_vertices(plan, plan.subdivisions)
-    return int(vertices * SPLIT_GROWTH) if params.split_length else vertices
+    if not params.split_length:
+        return vertices
+    return int(SPLIT_GROWTH * vertices) + 4 ** plan.subdivisions - 1
 
 
 def recorded_frames(params: FoilParams, levels: int = 1) -> tuple[int, int]:

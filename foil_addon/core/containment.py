@@ -247,7 +247,7 @@ def wide_fans(topo: Topology, around: np.ndarray, face_edges: np.ndarray,
     across = np.where(valid, np.where(pair[..., 0] == f, pair[..., 1], pair[..., 0]), -1)
     rows = np.concatenate([fan, across], axis=1)
     rows = np.take_along_axis(rows, np.argsort(rows < 0, axis=1, kind="stable"), axis=1)
-    table[narrow] = rows[:, :width]
+    table[narrow, :min(width, rows.shape[1])] = rows[:, :width]
     return table
 
 

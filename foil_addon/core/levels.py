@@ -100,7 +100,8 @@ def plan_levels(p: FoilParams, cloud: Cloud) -> Plan:
     return Plan(resolution, subdivisions, target)
 
 
-SPLIT_GROWTH = 1.5              # a level's splits add at most half its planned vertices
+SPLIT_GROWTH = 1.5              # splits bring a level to at most this many times its planned
+                                # vertices (counting those the coarser levels' splits left it)
 SPLIT_DEGREE = 9                # and give no vertex more neighbours than this
 
 
@@ -152,7 +153,7 @@ class Level:
         if r.time_step is None or r.integrator != "euler":
             return degree
         # omega_max^2 = 2 k D / m for the level's springs (k_ij / L_ij = k): dt <= 2 / omega_max.
-        allowed = int(2.0 * r.mass / (r.stiffness * self.dt ** 2))
+        allowed = int(2.0 * r.mass / (r.stiffness * r.time_step ** 2))   # not a retreat's dt
         return max(int(self.topo.degree.max()), min(degree, allowed))
 
     def retime(self, r: "Resolved") -> None:

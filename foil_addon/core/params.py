@@ -84,10 +84,11 @@ class FoilParams:
     triangles over about one ring of neighbours; where the sphere's lattice is stretched far
     across a flattened foil (sparse pins) one pass a step leaves it stretched when the run ends."""
     split_length: float = 1.5
-    """Refinement between subdivisions (our addition): every ten iterations, an edge longer than
-    this many times the level's mean edge at its start is split at its midpoint (the surface
-    does not move), where the foil is stretched into concave parts and its long edges cut the
-    corners. Each level grows by at most half its vertices. 0: off, the paper's uniform levels."""
+    """Refinement between subdivisions (our addition): every ten iterations until the settle, an
+    edge longer than this many times the level's mean edge at its start (or the point spacing,
+    if larger) is split at its midpoint (the surface does not move), where the foil is stretched
+    into concave parts and its long edges cut the corners. The foil ends with at most about half
+    again its planned vertices. 0: off, the paper's uniform levels."""
     edge_flips: bool = True
     """When the run ends, trade the shared edge of two triangles that meet at a shallow angle for
     the other diagonal where that raises their smaller angle (our addition: better triangles,

@@ -226,7 +226,8 @@ class FoilSimulation:
             topology_changed = self._split_long_edges()
         if self.done and self.params.edge_flips:
             self._flip_edges()
-        self._record(force=self.done or topology_changed)
+        # A new level starts a frame; a split does not move the surface, so it needs none.
+        self._record(force=self.done or (topology_changed and self._level_start == self.iteration))
         return self._info(displacement * self.cloud.scale, topology_changed)
 
     def _guard(self, x_old, x, fixed_before, taken_before, mean_edge) -> tuple[np.ndarray, int]:
@@ -434,27 +435,30 @@ class FoilSimulation:
         self.flips = made
 
     def _picks(self, ids: np.ndarray) -> dict[int, sp.csr_matrix]:
-        """For each recorded level, the sparse rows that give the current topology's vertices
-        ``ids`` from that level's vertices: the prolongations of the subdivisions since."""
-        picks = {}
-        for stage in sorted({stage for stage, _ in self._frames}):
-            pick = sp.identity(len(self.x), format="csr")[ids]
-            for prolong in reversed(self._prolongations[stage:]):
-                pick = pick @ prolong
-            picks[stage] = pick.tocsr()
+        """For each recorded stage (topology: a level, and each split call in it), the sparse rows
+        that give the current topology's vertices ``ids`` from that stage's vertices: the
+        prolongations of the subdivisions and splits since, composed once from the last back."""
+        recorded = {stage for stage, _ in self._frames}
+        pick = sp.identity(len(self.x), format="csr")[ids]
+        picks = {self.stage: pick} if self.stage in recorded else {}
+        for stage in range(self.stage - 1, min(recorded, default=self.stage) - 1, -1):
+            pick = (pick @ self._prolongations[stage]).tocsr()
+            if stage in recorded:
+                picks[stage] = pick
         return picks
 
     def _history(self, ids: np.ndarray):
         """Positions of the current topology's vertices ``ids`` in each recorded frame: the
-        frames of coarser levels through the prolongations of the subdivisions since (exact)."""
+        frames of earlier stages through the prolongations since (exact)."""
         picks = self._picks(ids)
         for stage, frame in self._frames:
             yield picks[stage] @ frame.astype(np.float64)
 
     def _supports(self, ids: np.ndarray) -> list[np.ndarray | None]:
-        """For each recorded frame, the (u, 3) vertices of its level (-1 padded) that the
-        vertices ``ids`` are midpoint combinations of (the frame's face they lie in), or None
-        for frames of the current topology; one array per level, shared by its frames."""
+        """For each recorded frame, the (u, 3) vertices of its stage (-1 padded) that the
+        vertices ``ids`` are midpoint combinations of (the frame's face they lie in: subdivisions
+        and splits only cut faces), or None for frames of the current topology; one array per
+        stage, shared by its frames."""
         supports = {stage: None if stage == self.stage else row_columns(pick)
                     for stage, pick in self._picks(ids).items()}
         return [supports[stage] for stage, _ in self._frames]

@@ -228,7 +228,7 @@ def test_a_point_nearest_a_split_midpoint_is_judged_against_the_next_vertex_too(
     """A foil captured from a run (2k noisy bunny, splits on): the point's nearest vertex is a
     split edge's midpoint with five faces, and its closest face lies just beyond them. The faces
     around that vertex alone read the point 3.6e-3 inside, while it is 1.1e-3 outside, and the
-    guard let it go; narrow fans are now searched with the second nearest vertex as well."""
+    guard let it go; the faces across a narrow fan's rim are now searched as well."""
     from pathlib import Path
     from foil_addon.core import containment
     data = np.load(Path(__file__).parent / "data" / "narrow_fan.npz")

@@ -35,7 +35,7 @@ def test_splits_keep_the_surface_a_closed_oriented_manifold_where_it_was():
     assert k > 0 and len(faces) == len(F) + 2 * k
     assert edge_topology(faces).valid_closed_manifold and edge_topology(faces).genus == 0
     # The same surface: every new vertex is the midpoint of an old edge, the old ones stay, and
-    # the halves cover the old faces (same area, same volume, same normals face by face).
+    # the halves cover the old faces (same area, same volume).
     np.testing.assert_array_equal(W[:len(V)], V)
     assert np.isclose(signed_volume(W, faces), signed_volume(V, F), rtol=1e-12)
     _, area_old = face_normals_areas(V, F)

@@ -72,9 +72,9 @@ def test_the_vertex_count_is_the_simulations_own(kw):
     sim = FoilSimulation(points, FoilParams(**kw, max_iterations=120))
     while not sim.done:
         sim.step()
-    assert len(sim.positions) <= budget.final_vertices(len(points), sim.params)
-    assert budget.final_vertices(len(points), sim.params) \
-        == int(SPLIT_GROWTH * budget.final_vertices(len(points), unsplit.params))
+    planned = budget.final_vertices(len(points), unsplit.params)
+    assert planned <= len(sim.positions) <= budget.final_vertices(len(points), sim.params)
+    assert budget.final_vertices(len(points), sim.params) >= SPLIT_GROWTH * planned
 
 
 def test_the_frame_count_and_stride_bound_the_recorder():
