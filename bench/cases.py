@@ -90,8 +90,8 @@ class Tier:
 # fit: they run with --all (the series alone: report.SCALING_COMMAND), and the default run gives their time to the foil's 20k clouds (40-90 s
 # each), so that the 20k comparison covers every cloud.
 TIERS = (
-    Tier("2k", 2_000, 0.0, ALL_METHODS, 85, 180),
-    Tier("2k-noisy", 2_000, 0.005, ALL_METHODS, 35, 50, tag="2k-noisy"),
+    Tier("2k", 2_000, 0.0, ALL_METHODS, 130, 180),
+    Tier("2k-noisy", 2_000, 0.005, ALL_METHODS, 50, 50, tag="2k-noisy"),
     Tier("20k", 20_000, 0.0, ("foil", "cgal_wrap_2x", "cgal_wrap_4x", "o3d_poisson", "o3d_bpa", "hull"),
          190, 420, tag="20k"),
     Tier("20k-models", 20_000, 0.0, ("foil", "cgal_wrap_4x"), 15, 160, tag="20k-models"),
