@@ -328,11 +328,18 @@ class Containment:
         edge_faces = edge_face_pairs(face_edges, len(topo.edges))
         self.level = (topo, around, face_edges, edge_faces)
         self.candidates = wide_fans(topo, around, face_edges, edge_faces)
+        self.narrow = topo.degree < NARROW_FAN
         self.ring = neighbour_table(topo)
         self.travel = np.zeros(topo.n_vertices)
         self.edge = float(edge_lengths(x, topo.edges).mean())
         self.deep = DEEP_EDGES * self.edge
         self.survey(x)
+
+    def _reach(self, values: np.ndarray, reduce) -> np.ndarray:
+        """``reduce`` of per-vertex ``values`` over the ring each vertex's points are judged on:
+        one ring, two around a narrow fan (its candidates include the faces across its rim)."""
+        ring = reduce(values[self.ring], axis=1)
+        return np.where(self.narrow, reduce(ring[self.ring], axis=1), ring)
 
     def _near(self, values: np.ndarray, reduce) -> np.ndarray:
         """``reduce`` (np.max or np.min) of per-vertex ``values`` over each vertex's two rings."""
@@ -371,7 +378,7 @@ class Containment:
     def _depths(self, x, points, starts):
         """``signed_depths`` from the vertices ``starts``: over their fans, or over ``wide_fans``
         where a start's fan is narrow (only those points pay for the wider search)."""
-        narrow = self.level[0].degree[starts] < NARROW_FAN
+        narrow = self.narrow[starts]
         if not narrow.any():
             return signed_depths(x, *self.level, points, starts)
         depth, face = np.empty(len(points)), np.empty(len(points), dtype=np.int64)
@@ -455,9 +462,7 @@ class Containment:
             swept = self.sweep + float(step.max(initial=0.0)) - self.sweep_stamp
             near |= (self.depth > self.deep) & (self.depth - swept <= self.allowance)
         else:
-            ring = changed[self.ring].any(axis=1)
-            near = np.where(topo.degree[self.nearest] < NARROW_FAN,
-                            ring[self.ring].any(axis=1)[self.nearest], ring[self.nearest])
+            near = self._reach(changed, np.any)[self.nearest]
         due = np.flatnonzero(near & ~self.lost & ~skip)
         before = self._near(self.travel, np.min)   # conservative stamp: this step counts again
         # A point may end a step a hair outside (under the allowance, or when putting faces back
@@ -510,11 +515,7 @@ class Containment:
             moved[rows] = np.linalg.norm(x[rows] - put_back, axis=1)
             x[rows] = put_back
             back |= moved > 0
-            # A narrow fan's point may lie by a face across its rim: two rings can move it.
-            ring = moved[self.ring].max(axis=1)
-            start = self.nearest[due]
-            margin -= np.where(topo.degree[start] < NARROW_FAN,
-                               ring[self.ring].max(axis=1)[start], ring[start])
+            margin -= self._reach(moved, np.max)[self.nearest[due]]
             again = np.flatnonzero(margin < 0)
         if bad.any():      # still outside after every stage, or out of rounds
             x[:] = x_old

@@ -376,7 +376,6 @@ class FoilSimulation:
         self.fixed = np.concatenate([self.fixed, np.zeros(n_new, dtype=bool)])
         self._crowded = (prolong @ self._crowded.astype(float)) > 0   # and what lies between
         self.snapped_point = np.concatenate([self.snapped_point, np.full(n_new, -1, dtype=np.int64)])
-        self._window = [prolong @ x for x in self._window]
 
     def _split_long_edges(self) -> bool:
         """Split the level's stretched edges (``refine``); the foil's surface stays where it is,
@@ -392,6 +391,7 @@ class FoilSimulation:
         faces, prolong = split
         self.splits += prolong.shape[0] - prolong.shape[1]
         self._refine_state(prolong)
+        self._window = [prolong @ x for x in self._window]   # the drift test goes on across it
         lvl.set_topology(Topology.from_faces(faces, len(self.x)))
         lvl.retime(self.resolved)
         self.containment.enter_level(lvl.topo, lvl.around, self.x)
