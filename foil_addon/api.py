@@ -117,6 +117,7 @@ def _fill_foil_object(obj, result, scene, *, animate, chosen, iterations, frames
     meshio.write_attribute(mesh, "foil_snapped_point", snapped, kind="INT")
     obj["foil_iterations"] = int(result.iterations)
     obj["foil_converged"] = bool(result.converged)
+    obj["foil_collapses"] = int(result.collapses)
     obj["foil_edge_flips"] = int(result.edge_flips)
     obj["foil_message"] = str(result.message)
     obj["foil_params"] = _json_params(result.params)

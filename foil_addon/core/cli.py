@@ -90,6 +90,6 @@ def main(argv=None) -> int:
     if not ns.quiet:
         print(f"points={len(points)} vertices={len(result.vertices)} faces={len(result.faces)} "
               f"iterations={result.iterations} converged={result.converged} "
-              f"edge_flips={result.edge_flips} "
+              f"collapses={result.collapses} edge_flips={result.edge_flips} "
               f"seconds={time.perf_counter() - start:.2f}")
     return 0

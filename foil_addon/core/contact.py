@@ -94,6 +94,22 @@ def self_collision(x: np.ndarray, normals: np.ndarray, free: np.ndarray, topo: T
     return facing + crowded
 
 
+def facing_vertices(x: np.ndarray, normals: np.ndarray, topo: Topology, gap: float) -> np.ndarray:
+    """(n,) vertices nearer than ``gap`` to a non-adjacent vertex of a sheet facing them (normals
+    more than 120 degrees apart, each behind the other's tangent plane): the two sheets of a fin."""
+    facing = np.zeros(len(x), dtype=bool)
+    pairs = parallel.step_tree(x).query_pairs(gap, output_type="ndarray")
+    if len(pairs) == 0:
+        return facing
+    i, j = pairs[:, 0], pairs[:, 1]
+    d = x[j] - x[i]
+    keep = ((dot(normals[i], d) < 0) & (dot(normals[j], d) > 0)
+            & (dot(normals[i], normals[j]) < -SAME_SHEET_COS)
+            & (np.asarray(topo.adjacency[i, j]).ravel() == 0))
+    facing[i[keep]] = facing[j[keep]] = True
+    return facing
+
+
 def _scatter_mean(n: int, *groups) -> np.ndarray:
     """(n, 3) per-vertex mean of moves scattered by bincount. Each group is (index, weight,
     moves): move k goes to vertex index[k], already multiplied by weight[k], which counts it;

@@ -89,6 +89,12 @@ class FoilParams:
     if larger) is split at its midpoint (the surface does not move), where the foil is stretched
     into concave parts and its long edges cut the corners. The foil ends with at most about half
     again its planned vertices. 0: off, the paper's uniform levels."""
+    collapse_length: float = 0.8
+    """Fins taken out (our addition): at the same checkpoints as the splits, on the finest level
+    and the one before, an edge of foil pressed back to back against another sheet of foil (a
+    fin: the two sheets over a gap open at both ends, such as between a rabbit's ears) that is
+    shorter than this many times the level's mean edge is collapsed into its midpoint, where no
+    recorded frame would fold or cross, so the fin loses its area and retracts. 0: off."""
     edge_flips: bool = True
     """When the run ends, trade the shared edge of two triangles that meet at a shallow angle for
     the other diagonal where that raises their smaller angle (our addition: better triangles,
@@ -162,6 +168,12 @@ def validate(p: FoilParams) -> None:
         and (p.split_length == 0 or 1.2 <= p.split_length <= 100),
         f"FoilParams.split_length (in mean edges) must be 0 (off) or in [1.2, 100], "
         f"got {p.split_length!r}; shorter would split the new halves again.",
+    )
+    _check(
+        isinstance(p.collapse_length, (int, float)) and not isinstance(p.collapse_length, bool)
+        and 0 <= p.collapse_length < 1,
+        f"FoilParams.collapse_length (in mean edges) must be 0 (off) or in (0, 1), "
+        f"got {p.collapse_length!r}; longer edges are not crumpled.",
     )
     _check(
         isinstance(p.min_angle, (int, float)) and 0 <= p.min_angle < 60,

@@ -15,7 +15,8 @@ An edge is split only where
   the level's time step was chosen for its largest vertex degree (the Gershgorin bound of
   ``forces.omega_max`` grows with it), so that bound stays valid, and the triangles around a
   vertex do not crowd;
-- it is the longest candidate of both its faces, so the splits of one call share no face.
+- it is the longest candidate of both its faces, so the splits of one call share no face;
+- its ends are not both in ``keep_out`` (the caller's fin vertices, whose edges collapse instead).
 """
 
 from __future__ import annotations
@@ -37,7 +38,8 @@ def _earlier_uses(order: np.ndarray, ids: np.ndarray) -> np.ndarray:
 
 
 def split_long_edges(x: np.ndarray, faces: np.ndarray, degree: np.ndarray, limit: float,
-                     max_degree: int, budget: int) -> tuple[np.ndarray, sp.csr_matrix] | None:
+                     max_degree: int, budget: int, keep_out: np.ndarray | None = None
+                     ) -> tuple[np.ndarray, sp.csr_matrix] | None:
     """Split at most ``budget`` edges longer than ``limit``, the longest first.
 
     Returns the new faces (the old ones first, in place, then two per split) and the (n + k, n)
@@ -48,7 +50,9 @@ def split_long_edges(x: np.ndarray, faces: np.ndarray, degree: np.ndarray, limit
     quads = Quads.of(faces, n)
     length = np.linalg.norm(x[quads.p] - x[quads.q], axis=1)
     candidate = np.flatnonzero((length > limit) & (degree[quads.c1] < max_degree)
-                               & (degree[quads.c2] < max_degree))
+                               & (degree[quads.c2] < max_degree)
+                               & (True if keep_out is None
+                                  else ~(keep_out[quads.p] & keep_out[quads.q])))
     if len(candidate) == 0 or budget <= 0:
         return None
     candidate = candidate[np.argsort(-length[candidate], kind="stable")]

@@ -35,6 +35,8 @@ class WrapResult:
     """The parameters with every None resolved to the value used (cloud units)."""
     snapped_point: np.ndarray | None = None
     """(n,) int64 index of the cloud point each fixed vertex sits on, -1 for free vertices."""
+    collapses: int = 0
+    """Fin edges collapsed while the foil contracted (``FoilParams.collapse_length``)."""
     edge_flips: int = 0
     """Shared edges traded for the other diagonal when the run ended (``FoilParams.edge_flips``)."""
     unguarded: np.ndarray | None = None

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from . import attraction, budget, contact, flips, forces, integrate, parallel, refine
+from . import attraction, budget, collapse, contact, flips, forces, integrate, parallel, refine
 from .cloud import Cloud, validate_points
 from .containment import Containment
 from .crossings import CLOSE_EDGES, close_face_pairs, crossing_guard
@@ -37,6 +37,10 @@ SETTLE_AFTER = 60          # iterations into the finest level after which the st
 SETTLE_DECAY = 0.9         # by this factor per iteration: contacts that chatter come to rest,
                            # and the foil settles closer to the points than it does at full step
 SETTLE_SMOOTHING_REACH = 1.0  # edges: foil this close to a cloud point smooths with the cap too
+COLLAPSE_PASSES = 2        # rounds of fin collapses at one checkpoint (each is an independent set)
+COLLAPSE_LEVELS = 2        # the finest level and the one before collapse fins (where they form)
+COARSE_COLLAPSE_UNTIL = 40  # iterations into a coarser level after which it collapses no more:
+                           # later collapses kept the 20k bunny's second level from settling
 GUARD_PASSES = 3           # alternations of the fold and enclosure guards per step
 ENCLOSURE_ALLOWANCE = 1e-4  # unit frame: a point this little outside the foil counts as on it
 
@@ -76,6 +80,7 @@ class FoilSimulation:
         self.level_index = 0
         self.stage = 0              # topology changes so far (subdivisions and splits)
         self.splits = 0             # edges split between subdivisions (``refine``)
+        self.collapses = 0          # fin edges collapsed (``collapse``)
         self.done = False
         self.converged = False
         self.message = ""
@@ -221,9 +226,8 @@ class FoilSimulation:
             self.done = True
             self.message = (f"stopped at max_iterations={self.params.max_iterations} before the "
                             f"epsilon test was met; raise max_iterations or epsilon.")
-        elif (self._checkpoint[0] == self.iteration and self.params.split_length
-              and self._settling() == 1.0):    # a state just validated, and not yet settling
-            topology_changed = self._split_long_edges()
+        elif self._checkpoint[0] == self.iteration and self._settling() == 1.0:
+            topology_changed = self._remesh(mean_edge)   # a state just validated, not settling
         if self.done and self.params.edge_flips:
             self._flip_edges()
         # A new level starts a frame; a split does not move the surface, so it needs none.
@@ -368,16 +372,84 @@ class FoilSimulation:
     def _refine_state(self, prolong: sp.csr_matrix) -> None:
         """The state on a refined topology whose new vertices (appended) are midpoints: a
         subdivision's or splits'. The history gains the map, so it still reaches the final mesh."""
-        self._prolongations.append(prolong)
-        self.stage += 1
-        self.x = prolong @ self.x
-        self.v = prolong @ self.v
-        n_new = len(self.x) - len(self.fixed)
-        self.fixed = np.concatenate([self.fixed, np.zeros(n_new, dtype=bool)])
-        self._crowded = (prolong @ self._crowded.astype(float)) > 0   # and what lies between
-        self.snapped_point = np.concatenate([self.snapped_point, np.full(n_new, -1, dtype=np.int64)])
+        n = len(self.x)
+        self._map_state(prolong, np.concatenate([np.arange(n),
+                                                 np.full(prolong.shape[0] - n, -1)]))
 
-    def _split_long_edges(self) -> bool:
+    def _map_state(self, op: sp.csr_matrix, source: np.ndarray) -> None:
+        """The state through the linear map ``op`` of a topology change (a refinement or
+        collapses); ``source`` is each new vertex's id before (-1 for a new one, which is free)."""
+        self._prolongations.append(op)
+        self.stage += 1
+        self.x = op @ self.x
+        self.v = op @ self.v
+        old = source >= 0
+        self.fixed = np.where(old, self.fixed[source], False)
+        self._crowded = (op @ self._crowded.astype(float)) > 0   # and what lies between
+        self.snapped_point = np.where(old, self.snapped_point[source], -1)
+
+    def _remesh(self, mean_edge: float) -> bool:
+        """Collapse fin edges, then split stretched ones (the fins' edges are not split: they
+        would only collapse again). Whether the topology changed."""
+        p, lvl = self.params, self.level
+        fin = None
+        collapsed = False
+        if p.collapse_length:
+            fin = contact.facing_vertices(self.x, vertex_normals(self.x, lvl.topo), lvl.topo,
+                                          lvl.self_gap(mean_edge))
+            if (self.level_index > self.plan.subdivisions - COLLAPSE_LEVELS
+                    and (self.level_index == self.plan.subdivisions
+                         or self.iteration - self._level_start <= COARSE_COLLAPSE_UNTIL)):
+                collapsed, fin = self._collapse_fins(fin)
+        split = bool(p.split_length) and self._split_long_edges(fin)
+        return collapsed or split
+
+    def _collapse_fins(self, fin: np.ndarray) -> tuple[bool, np.ndarray]:
+        """Collapse the short edges of the fins (``collapse``) in a few rounds, each checked
+        against the current foil and every recorded frame. A round that would let a point out is
+        taken back. Returns whether any stayed, and the fin mask on the vertices that remain."""
+        lvl = self.level
+        before = None
+        changed = False
+        for _ in range(COLLAPSE_PASSES):
+            out = collapse.collapse_fin_edges(
+                self.x, lvl.topo, fin, self.fixed, lvl.split_degree(self.resolved),
+                self.params.collapse_length * lvl.foil_spacing, self._history, self._crowded)
+            if out is None:
+                break
+            if before is None:
+                before = self._outside()
+            state = (self.x, self.v, self.fixed, self._crowded, self.snapped_point, lvl.topo)
+            self._map_state(out.merge, out.kept)
+            self._enter_topology(out.faces)
+            if self._outside() > before:
+                self._prolongations.pop()
+                self.stage -= 1
+                self.x, self.v, self.fixed, self._crowded, self.snapped_point, topo = state
+                self._enter_topology(topo.faces, topo)
+                break
+            self.collapses += out.merge.shape[1] - out.merge.shape[0]
+            self._window = [out.merge @ w for w in self._window]
+            fin = fin[out.kept]
+            changed = True
+        if changed:
+            self._checkpoint_now()
+        return changed, fin
+
+    def _outside(self) -> int:
+        """Points outside the foil now (beyond the allowance), from a survey of every point."""
+        self.containment.survey(self.x)
+        return int(np.count_nonzero(self.containment.depth < -ENCLOSURE_ALLOWANCE))
+
+    def _enter_topology(self, faces: np.ndarray, topo: Topology | None = None) -> None:
+        """The level's faces changed within it (splits, collapses): its tables, time step and
+        the enclosure guard's bookkeeping follow."""
+        lvl = self.level
+        lvl.set_topology(topo or Topology.from_faces(faces, len(self.x)))
+        lvl.retime(self.resolved)
+        self.containment.enter_level(lvl.topo, lvl.around, self.x)
+
+    def _split_long_edges(self, fin: np.ndarray | None) -> bool:
         """Split the level's stretched edges (``refine``); the foil's surface stays where it is,
         so the state just validated stays valid and the checkpoint moves onto the new topology."""
         lvl = self.level
@@ -385,16 +457,14 @@ class FoilSimulation:
         split = refine.split_long_edges(self.x, lvl.topo.faces, lvl.topo.degree,
                                         self.params.split_length
                                         * max(lvl.foil_spacing, self.cloud.spacing),
-                                        lvl.split_degree(self.resolved), room)
+                                        lvl.split_degree(self.resolved), room, fin)
         if split is None:
             return False
         faces, prolong = split
         self.splits += prolong.shape[0] - prolong.shape[1]
         self._refine_state(prolong)
         self._window = [prolong @ x for x in self._window]   # the drift test goes on across it
-        lvl.set_topology(Topology.from_faces(faces, len(self.x)))
-        lvl.retime(self.resolved)
-        self.containment.enter_level(lvl.topo, lvl.around, self.x)
+        self._enter_topology(faces)
         self._checkpoint_now()
         return True
 
@@ -519,7 +589,7 @@ class FoilSimulation:
             radius_of_effectiveness=self.radius_of_effectiveness * self.cloud.scale,
             params=self.resolved.in_cloud_units(self.params, self.cloud.scale),
             snapped_point=self.snapped_point.copy(), unguarded=self.containment.lost.copy(),
-            edge_flips=self.flips)
+            collapses=self.collapses, edge_flips=self.flips)
 
 
 def _clip_rows(d: np.ndarray, cap: float) -> np.ndarray:

@@ -139,3 +139,15 @@ def test_without_splits_the_foil_keeps_its_planned_vertices():
         pass
     assert sim.splits == 0
     assert len(sim.positions) == planned_vertices(sim.plan, sim.level_index)
+
+
+def test_edges_with_both_ends_kept_out_are_not_split():
+    V, F = stretched_sphere()
+    limit = 1.2 * mean_edge(V, F)
+    degree = Topology.from_faces(F, len(V)).degree
+    everything = np.ones(len(V), dtype=bool)
+    assert refine.split_long_edges(V, F, degree, limit, SPLIT_DEGREE, 10**6, everything) is None
+    half = V[:, 0] > 0
+    faces, prolong = refine.split_long_edges(V, F, degree, limit, SPLIT_DEGREE, 10**6, half)
+    pairs = prolong[len(V):].indices.reshape(-1, 2)
+    assert len(pairs) > 0 and not half[pairs].all(axis=1).any()

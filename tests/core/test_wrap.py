@@ -1,6 +1,7 @@
 """End-to-end wraps through the public API: validity, the paper's box, history, input handling."""
 
 import numpy as np
+from scipy.spatial import cKDTree
 import pytest
 
 from foil_addon.core import FoilParams, FoilSimulation, clouds, quality, wrap
@@ -56,17 +57,18 @@ def test_history_is_on_the_final_topology(box_result):
     for key, values in r.stats.items():
         assert len(values) == k, key
     assert np.all(np.diff(r.stats["iteration"]) >= 0)
-    # The first frame is the initial sphere: its coarse vertices lie on one radius around the cloud.
+    # The first frame is the initial sphere: its vertices are there (but those a fin collapse
+    # merged), and the refined ones lie on its chords, inside it.
     first = r.frames[0].astype(float)
-    coarse = SMALL_RESOLUTION(r)
-    radius = np.linalg.norm(first[:coarse] - first[:coarse].mean(axis=0), axis=1)
+    sphere = FoilSimulation(clouds.paper_box().points, SMALL).positions
+    centre = sphere.mean(axis=0)
+    radius = np.linalg.norm(sphere - centre, axis=1)
     assert radius.std() < 1e-3 * radius.mean()
+    gap, _ = cKDTree(first).query(sphere)
+    assert np.count_nonzero(gap < 1e-5 * radius.mean()) >= len(sphere) - 2 * r.collapses
+    assert (np.linalg.norm(first - centre, axis=1) <= radius.max() * (1 + 1e-5)).all()
     # Every recorded frame is a valid closed surface too (a coarse one after exact prolongation).
     assert edge_topology(r.faces).valid_closed_manifold
-
-
-def SMALL_RESOLUTION(result):
-    return FoilSimulation(clouds.paper_box().points, SMALL).plan.resolution
 
 
 def test_snapping_puts_at_most_one_vertex_on_a_point(box_result):
@@ -183,7 +185,8 @@ def test_bad_points_raise_a_clear_value_error(points, words):
     ("pressure", -1.0), ("stiffness", 0.0), ("epsilon", 0.0), ("epsilon", -1e-3),
     ("smoothing", 1.5), ("max_iterations", 0), ("integrator", "rk4"), ("resolution", 3),
     ("time_step", float("nan")), ("distance_factor_strength", -1.0), ("smoothing_passes", 0),
-    ("split_length", 1.0), ("split_length", -2.0),
+    ("split_length", 1.0), ("split_length", -2.0), ("collapse_length", 1.0),
+    ("collapse_length", -0.1), ("collapse_length", float("nan")),
 ])
 def test_bad_parameters_name_the_field(field, value):
     with pytest.raises(ValueError, match=field):

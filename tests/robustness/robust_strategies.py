@@ -105,6 +105,7 @@ def params(draw, diagonal: float):
         smoothing_interval=draw(st.integers(1, 10)),
         smoothing_passes=draw(st.integers(1, 8)),
         split_length=draw(st.one_of(st.just(0.0), st.floats(1.2, 4.0))),
+        collapse_length=draw(st.one_of(st.just(0.0), st.floats(0.3, 0.95))),
         edge_flips=draw(st.booleans()),
         min_angle=draw(st.floats(0, 59)),
         epsilon=draw(_optional(length)),

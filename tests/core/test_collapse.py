@@ -1,0 +1,149 @@
+"""Edge collapses in fins: a closed manifold of the same genus, a linear map for the history, and
+no collapse that would fold or cross a recorded frame."""
+
+import numpy as np
+import pytest
+
+from foil_addon.core import FoilParams, FoilSimulation, clouds, collapse
+from foil_addon.core.intersect import has_self_intersection
+from foil_addon.core.mesh import Topology
+from foil_addon.core.testshapes import icosphere, signed_volume
+from foil_addon.core.topology import edge_topology
+
+
+def pillow():
+    """An icosphere pressed flat: two sheets back to back, as in a fin."""
+    V, F = icosphere(3)
+    return V * np.array([1.0, 1.0, 0.3]), F
+
+
+def merged_pairs(merge):
+    """(k, 2) the two old vertices of each merged row."""
+    two = np.flatnonzero(np.diff(merge.indptr) == 2)
+    return merge[two].indices.reshape(-1, 2)
+
+
+def run(V, F, fin=None, fixed=None, max_degree=9, limit=10.0, history=None, crowded=None):
+    n = len(V)
+    fin = np.ones(n, dtype=bool) if fin is None else fin
+    fixed = np.zeros(n, dtype=bool) if fixed is None else fixed
+    return collapse.collapse_fin_edges(V, Topology.from_faces(F, n), fin, fixed, max_degree,
+                                       limit, history, crowded)
+
+
+def test_collapses_leave_a_closed_oriented_manifold_of_genus_0_and_a_linear_map():
+    V, F = pillow()
+    out = run(V, F)
+    assert out is not None
+    k = len(V) - len(out.kept)
+    assert k > 10 and len(out.faces) == len(F) - 2 * k
+    topo = edge_topology(out.faces)
+    assert topo.valid_closed_manifold and topo.genus == 0
+    W = out.merge @ V
+    assert signed_volume(W, out.faces) > 0          # still facing out
+    assert np.allclose(np.asarray(out.merge.sum(axis=1)).ravel(), 1.0)
+    pairs = merged_pairs(out.merge)
+    assert len(pairs) == k and np.allclose(out.merge[np.diff(out.merge.indptr) == 2].data, 0.5)
+    adjacency = Topology.from_faces(F, len(V)).adjacency
+    assert (np.asarray(adjacency[pairs[:, 0], pairs[:, 1]]).ravel() == 1).all()   # edges
+    # Independent: no two collapses have ends within a ring of each other.
+    ends = pairs.ravel()
+    owner = np.repeat(np.arange(k), 2)
+    near = adjacency[ends][:, ends].tocoo()
+    assert (owner[near.row] == owner[near.col]).all()
+    assert Topology.from_faces(out.faces, len(W)).degree.max() <= 9
+
+
+def test_only_free_fin_vertices_are_merged():
+    V, F = pillow()
+    rng = np.random.default_rng(3)
+    fin = V[:, 0] > 0.0
+    fixed = rng.random(len(V)) < 0.3
+    out = run(V, F, fin, fixed)
+    pairs = merged_pairs(out.merge)
+    assert len(pairs) > 0
+    assert fin[pairs].all() and not fixed[pairs].any()
+    assert np.isin(np.flatnonzero(fixed), out.kept).all()
+
+
+def test_only_edges_shorter_than_the_limit_are_collapsed():
+    V, F = pillow()
+    edges = Topology.from_faces(F, len(V)).edges
+    length = np.linalg.norm(V[edges[:, 0]] - V[edges[:, 1]], axis=1)
+    assert run(V, F, limit=length.min()) is None
+    limit = np.median(length)
+    pairs = merged_pairs(run(V, F, limit=limit).merge)
+    assert len(pairs) > 0
+    assert (np.linalg.norm(V[pairs[:, 0]] - V[pairs[:, 1]], axis=1) < limit).all()
+
+
+def test_the_degree_cap_holds():
+    V, F = pillow()
+    out = run(V, F, max_degree=7)
+    assert Topology.from_faces(out.faces, len(out.kept)).degree.max() <= 7
+    assert run(V, F, max_degree=6) is None      # 6 + 6 - 4 = 8 > 6 for every edge here
+
+
+def test_the_link_condition_refuses_ends_with_three_shared_neighbours():
+    V, F = icosphere(1)
+    a, b, c = F[0]
+    v = len(V)
+    V = np.vstack([V, V[F[0]].mean(axis=0)])
+    F = np.vstack([F[1:], [[a, b, v], [b, c, v], [c, a, v]]])      # a vertex inside face 0
+    adjacency = Topology.from_faces(F, len(V)).adjacency
+    ok = collapse.link_condition(adjacency, np.array([a, a]), np.array([b, v]))
+    assert ok.tolist() == [False, True]      # a-b share c, v and their other corner
+
+
+def one_edge(V, F):
+    """A fin mask of the two ends of one edge, and those ends."""
+    p, q = Topology.from_faces(F, len(V)).edges[0]
+    fin = np.zeros(len(V), dtype=bool)
+    fin[[p, q]] = True
+    return fin, p, q
+
+
+def test_a_collapse_that_would_turn_a_face_over_in_a_recorded_frame_is_refused():
+    V, F = icosphere(2)
+    fin, p, q = one_edge(V, F)
+    crowded = np.zeros(len(V), dtype=bool)
+    assert run(V, F, fin, history=lambda ids: iter([V[ids]]), crowded=crowded) is not None
+    beyond = V.copy()
+    beyond[p] = V[q] + 3.0 * (V[q] - V[p])   # merged, p and q would lie past q's far neighbours
+    frames = lambda ids: iter([V[ids], beyond[ids]])
+    assert run(V, F, fin, history=frames, crowded=crowded) is None
+
+
+def test_a_collapse_that_would_cross_another_sheet_in_a_recorded_frame_is_refused():
+    V, F = icosphere(2)
+    fin, p, q = one_edge(V, F)
+    far = int(np.argmin(V @ V[p]))               # across the sphere
+    crowded = np.zeros(len(V), dtype=bool)
+    crowded[far] = True
+    poked = V.copy()
+    poked[far] = 0.5 * (V[p] + V[q]) + 0.05 * V[p]   # its faces reach through the merged vertex
+    assert run(V, F, fin, history=lambda ids: iter([V[ids]]), crowded=crowded) is not None
+    frames = lambda ids: iter([V[ids], poked[ids]])
+    assert run(V, F, fin, history=frames, crowded=crowded) is None
+
+
+@pytest.fixture(scope="module")
+def bunny_with_fins():
+    cloud = clouds.load_model("stanford-bunny", n=2000, seed=7)
+    sim = FoilSimulation(cloud.points, FoilParams())
+    for _ in sim.steps():
+        pass
+    return sim, sim.result()
+
+
+def test_a_wrap_with_collapses_keeps_every_frame_valid(bunny_with_fins):
+    sim, result = bunny_with_fins
+    if not sim.collapses:
+        pytest.skip("no fin formed on this cloud")
+    assert result.collapses == sim.collapses > 0
+    topo = edge_topology(result.faces)
+    assert topo.valid_closed_manifold and topo.genus == 0
+    assert not has_self_intersection(result.vertices, result.faces)
+    assert not any(has_self_intersection(frame.astype(np.float64), result.faces)
+                   for frame in result.frames)
+    np.testing.assert_allclose(result.frames[-1], result.vertices, atol=1e-5)
