@@ -128,18 +128,17 @@ def test_a_collapse_that_would_cross_another_sheet_in_a_recorded_frame_is_refuse
 
 
 @pytest.fixture(scope="module")
-def bunny_with_fins():
-    cloud = clouds.load_model("stanford-bunny", n=2000, seed=7)
-    sim = FoilSimulation(cloud.points, FoilParams())
+def torus_with_a_web():
+    """A 2k torus: a genus-0 foil spans its hole with two sheets back to back, and collapses
+    some of their crumpled edges."""
+    sim = FoilSimulation(clouds.torus(n=2000, seed=7).points, FoilParams())
     for _ in sim.steps():
         pass
     return sim, sim.result()
 
 
-def test_a_wrap_with_collapses_keeps_every_frame_valid(bunny_with_fins):
-    sim, result = bunny_with_fins
-    if not sim.collapses:
-        pytest.skip("no fin formed on this cloud")
+def test_a_wrap_with_collapses_keeps_every_frame_valid(torus_with_a_web):
+    sim, result = torus_with_a_web
     assert result.collapses == sim.collapses > 0
     topo = edge_topology(result.faces)
     assert topo.valid_closed_manifold and topo.genus == 0
@@ -147,3 +146,11 @@ def test_a_wrap_with_collapses_keeps_every_frame_valid(bunny_with_fins):
     assert not any(has_self_intersection(frame.astype(np.float64), result.faces)
                    for frame in result.frames)
     np.testing.assert_allclose(result.frames[-1], result.vertices, atol=1e-5)
+
+
+def test_no_collapse_when_off():
+    points = clouds.torus(n=2000, seed=7).points
+    sim = FoilSimulation(points, FoilParams(collapse_length=0.0, max_iterations=120))
+    for _ in sim.steps():
+        pass
+    assert sim.collapses == 0 and sim.result().collapses == 0

@@ -99,11 +99,12 @@ def test_split_degree_keeps_a_users_explicit_euler_step_under_the_cfl_bound():
 
 @pytest.fixture(scope="module")
 def notch_run():
-    """An L prism wrapped by a foil coarser than its points: the foil stretches into the notch.
-    Returns the finished simulation, its result, and the enclosed volume at every iteration (no
+    """An L prism wrapped by a foil coarser than its points: the foil stretches into the notch
+    (no fin collapses: they move the surface, and this checks what the splits keep). Returns the finished simulation, its result, and the enclosed volume at every iteration (no
     final edge flips: they move the surface a little)."""
     points = clouds.l_prism(2000, seed=0).points
-    sim = FoilSimulation(points, FoilParams(target_vertices=642, max_frames=4000, edge_flips=False))
+    sim = FoilSimulation(points, FoilParams(target_vertices=642, max_frames=4000, edge_flips=False,
+                                            collapse_length=0.0))
     volumes = {0: signed_volume(sim.positions, sim.faces)}
     for info in sim.steps():
         volumes[info.iteration] = signed_volume(sim.positions, sim.faces)
