@@ -67,14 +67,8 @@ def self_collision(x: np.ndarray, normals: np.ndarray, free: np.ndarray, topo: T
     are left alone: pressure already pulls them apart.
     """
     shift = np.zeros_like(x)
-    pairs = parallel.step_tree(x).query_pairs(gap, output_type="ndarray")
-    if len(pairs) == 0:
-        return shift
-    i, j = pairs[:, 0], pairs[:, 1]
-    d = x[j] - x[i]
-    behind = (dot(normals[i], d) < 0) & (dot(normals[j], d) > 0)
-    adjacent = np.asarray(topo.adjacency[i, j]).ravel() > 0
-    keep = behind & ~adjacent & (free[i] | free[j])
+    i, j, d = colliding_pairs(x, normals, topo, gap)
+    keep = free[i] | free[j]
     i, j, d = i[keep], j[keep], d[keep]
     if len(i) == 0:
         return shift
@@ -94,18 +88,26 @@ def self_collision(x: np.ndarray, normals: np.ndarray, free: np.ndarray, topo: T
     return facing + crowded
 
 
-def facing_vertices(x: np.ndarray, normals: np.ndarray, topo: Topology, gap: float) -> np.ndarray:
-    """(n,) vertices nearer than ``gap`` to a non-adjacent vertex of a sheet facing them (normals
-    more than 120 degrees apart, each behind the other's tangent plane): the two sheets of a fin."""
-    facing = np.zeros(len(x), dtype=bool)
+def colliding_pairs(x: np.ndarray, normals: np.ndarray, topo: Topology,
+                    gap: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pairs i < j of non-adjacent vertices nearer than ``gap``, each behind the other's tangent
+    plane, and d = x[j] - x[i]: where self-collision acts."""
     pairs = parallel.step_tree(x).query_pairs(gap, output_type="ndarray")
     if len(pairs) == 0:
-        return facing
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros((0, 3))
     i, j = pairs[:, 0], pairs[:, 1]
     d = x[j] - x[i]
     keep = ((dot(normals[i], d) < 0) & (dot(normals[j], d) > 0)
-            & (dot(normals[i], normals[j]) < -SAME_SHEET_COS)
             & (np.asarray(topo.adjacency[i, j]).ravel() == 0))
+    return i[keep], j[keep], d[keep]
+
+
+def facing_vertices(x: np.ndarray, normals: np.ndarray, topo: Topology, gap: float) -> np.ndarray:
+    """(n,) vertices of colliding pairs whose normals are more than 120 degrees apart: the two
+    sheets of a fin."""
+    facing = np.zeros(len(x), dtype=bool)
+    i, j, _ = colliding_pairs(x, normals, topo, gap)
+    keep = dot(normals[i], normals[j]) < -SAME_SHEET_COS
     facing[i[keep]] = facing[j[keep]] = True
     return facing
 

@@ -418,10 +418,11 @@ class FoilSimulation:
             if out is None:
                 break
             if before is None:
+                self.containment.survey(self.x)
                 before = self._outside()
             state = (self.x, self.v, self.fixed, self._crowded, self.snapped_point, lvl.topo)
             self._map_state(out.merge, out.kept)
-            self._enter_topology(out.faces)
+            self._enter_topology(out.faces)     # surveys every point on the new faces
             if self._outside() > before:
                 self._prolongations.pop()
                 self.stage -= 1
@@ -437,8 +438,7 @@ class FoilSimulation:
         return changed, fin
 
     def _outside(self) -> int:
-        """Points outside the foil now (beyond the allowance), from a survey of every point."""
-        self.containment.survey(self.x)
+        """Points outside the foil (beyond the allowance) at the enclosure guard's last survey."""
         return int(np.count_nonzero(self.containment.depth < -ENCLOSURE_ALLOWANCE))
 
     def _enter_topology(self, faces: np.ndarray, topo: Topology | None = None) -> None:
