@@ -42,7 +42,7 @@ UI: dict[str, dict] = {
     "smoothing": dict(unit="lambda, 0 = off", min=0.0, max=0.999),
     "smoothing_interval": dict(unit="iterations", min=1, soft_max=100),
     "smoothing_passes": dict(unit="passes per step", min=1, soft_max=20),
-    "split_length": dict(unit="mean edges, 0 = off", min=0.0, soft_max=10.0),
+    "split_length": dict(unit="mean edges, 0 = off", min=0.0, max=100.0, soft_max=10.0),
     "collapse_length": dict(unit="mean edges, 0 = off", min=0.0, max=0.99),
     "edge_flips": dict(unit=""),
     "min_angle": dict(unit="degrees", min=0.0, max=59.9),
