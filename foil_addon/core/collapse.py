@@ -33,7 +33,7 @@ from typing import NamedTuple
 import numpy as np
 import scipy.sparse as sp
 
-from .flips import History, Quads
+from .flips import History, Quads, zone_mesh
 from .intersect import crossing_faces, crossing_faces_in_frames
 from .mesh import Topology, face_normals_areas, row_table
 from .quality import triangle_min_angles
@@ -158,13 +158,10 @@ def _fails_in_frames(history: History, out: Collapse, source: np.ndarray, change
     more from the face it replaces, or crosses a face that has a ``crowded`` corner and shares
     no corner with it."""
     among = np.flatnonzero(crowded[out.faces].any(axis=1))
-    zone = np.union1d(among, changed)
-    ids, local = np.unique(out.faces[zone], return_inverse=True)
-    local = local.reshape(-1, 3)
+    ids, local, mine, others = zone_mesh(out.faces, changed, among)
     cols = np.union1d(out.merge[ids].indices, source[changed].ravel())
     rows = out.merge[ids][:, cols]                              # zone vertices from ``cols``
     before = np.searchsorted(cols, source[changed])
-    mine, others = np.searchsorted(zone, changed), np.searchsorted(zone, among)
     hit = np.zeros(len(changed), dtype=bool)
     for frame in history(cols):
         turned = np.einsum("ij,ij->i", face_normals_areas(rows @ frame, local[mine])[0],

@@ -224,7 +224,7 @@ def _candidates(x, faces, points, tree, allowance, history, crowded, near_crowd,
     return quads.take(rows[_independent(quads.take(rows), gain, len(faces), n)])
 
 
-def _zone(faces, changed, among):
+def zone_mesh(faces, changed, among):
     """The faces ``among`` with the ``changed`` ones, as a mesh of their own: its vertex ids
     (into ``faces``' vertices), its faces (local ids), and the rows in it of ``changed`` and of
     ``among``."""
@@ -243,7 +243,7 @@ def _crossing_in_frames(x, history: History, crowded: np.ndarray, supports: Supp
     def crossing(faces, changed, among=None):
         hit = crossing_faces(x, faces, changed, others=among)
         other_sheets = crowded[faces].any(axis=1)
-        ids, sub, mine, others = _zone(faces, changed, np.flatnonzero(other_sheets)
+        ids, sub, mine, others = zone_mesh(faces, changed, np.flatnonzero(other_sheets)
                                        if among is None else among[other_sheets[among]])
         others = None if among is None else others
         per_frame = supports(ids) if supports is not None else itertools.repeat(None)

@@ -78,7 +78,7 @@ class FoilSimulation:
         self.taken = np.zeros(len(self.cloud.points), dtype=bool)
         self.iteration = 0
         self.level_index = 0
-        self.stage = 0              # topology changes so far (subdivisions and splits)
+        self.stage = 0              # topology changes so far (subdivisions, splits, collapses)
         self.splits = 0             # edges split between subdivisions (``refine``)
         self.collapses = 0          # fin edges collapsed (``collapse``)
         self.done = False
