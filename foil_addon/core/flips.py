@@ -268,7 +268,9 @@ def _inside_one_face(support: np.ndarray, new_faces: np.ndarray) -> np.ndarray:
     four corners lie in one face of a coarser frame: there both new triangles cover the same
     piece of that face as the old pair, which a valid frame keeps clear of every other face.
     (Each old face lies in one coarser face and is not degenerate in any frame, so its corners
-    there are made of that face's three vertices; a quad made of three in all is inside it.)"""
+    there are made of that face's three vertices; a quad made of three in all is inside it. That
+    holds only while subdivisions and splits are all that came since the frame: ``support`` is
+    given only for such frames.)"""
     half = len(new_faces) // 2
     ids = np.sort(np.concatenate([support[new_faces[:half]], support[new_faces[half:]]],
                                  axis=1).reshape(half, -1), axis=1)

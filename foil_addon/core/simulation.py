@@ -81,6 +81,8 @@ class FoilSimulation:
         self.stage = 0              # topology changes so far (subdivisions, splits, collapses)
         self.splits = 0             # edges split between subdivisions (``refine``)
         self.collapses = 0          # fin edges collapsed (``collapse``)
+        self._faithful_from = 0     # first stage whose frames the current topology traces exactly
+                                    # (no collapse since: only subdivisions and splits)
         self.done = False
         self.converged = False
         self.message = ""
@@ -430,6 +432,7 @@ class FoilSimulation:
                 self._enter_topology(topo.faces, topo)
                 break
             self.collapses += out.merge.shape[1] - out.merge.shape[0]
+            self._faithful_from = self.stage
             self._window = [out.merge @ w for w in self._window]
             fin = fin[out.kept]
             changed = True
@@ -527,10 +530,11 @@ class FoilSimulation:
     def _supports(self, ids: np.ndarray) -> list[np.ndarray | None]:
         """For each recorded frame, the (u, 3) vertices of its stage (-1 padded) that the
         vertices ``ids`` are midpoint combinations of (the frame's face they lie in: subdivisions
-        and splits only cut faces), or None for frames of the current topology; one array per
-        stage, shared by its frames."""
-        supports = {stage: None if stage == self.stage else row_columns(pick)
-                    for stage, pick in self._picks(ids).items()}
+        and splits only cut faces), or None for frames of the current topology and for frames
+        from before a collapse (a collapse moves the surface: the current faces, seen in such a
+        frame, need not lie in its faces); one array per stage, shared by its frames."""
+        supports = {stage: None if stage == self.stage or stage < self._faithful_from
+                    else row_columns(pick) for stage, pick in self._picks(ids).items()}
         return [supports[stage] for stage, _ in self._frames]
 
     # -- recording ------------------------------------------------------------------------------

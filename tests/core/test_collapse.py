@@ -148,6 +148,20 @@ def test_a_wrap_with_collapses_keeps_every_frame_valid(torus_with_a_web):
     np.testing.assert_allclose(result.frames[-1], result.vertices, atol=1e-5)
 
 
+def test_the_flips_skip_no_frame_test_across_a_collapse(torus_with_a_web):
+    """A quad inside one face of a coarser frame needs no frame test (``flips._inside_one_face``)
+    only while the current faces, seen in that frame, lie in its faces: a collapse moves the
+    surface, so frames from before one must offer no supports."""
+    sim, _ = torus_with_a_web
+    maps = sim._prolongations
+    last_collapse = max(s for s, op in enumerate(maps) if op.shape[0] < op.shape[1])
+    stages = [stage for stage, _ in sim._frames]
+    assert min(stages) <= last_collapse < sim.stage
+    supports = sim._supports(np.arange(len(sim.x)))
+    for stage, support in zip(stages, supports):
+        assert (support is None) == (stage <= last_collapse or stage == sim.stage), stage
+
+
 def test_no_collapse_when_off():
     points = clouds.torus(n=2000, seed=7).points
     sim = FoilSimulation(points, FoilParams(collapse_length=0.0, max_iterations=120))
