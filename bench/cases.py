@@ -108,7 +108,8 @@ SCALING = {"tag": "scaling", "n": 200_000, "targets": (10_000, 40_000, 160_000),
 # slow cloud cannot use up its tier's whole budget. The foil's slowest 2k clouds took 21-31 s (the
 # spot hit a 30 s limit once), and the splits (split_length) made its runs up to 1.5 times longer
 # (the 20k spot 1.9 times), hence 60 s there and 200 s at 20k; the foil's budgets grew with them.
-TIMEOUT_BY_SIZE = {None: 30, 2_000: 60, 20_000: 200, 200_000: 240}
+# At 0.75 foil vertices per point (0.5 before) the 20k bunny took 147-187 s two at a time, so 300 s.
+TIMEOUT_BY_SIZE = {None: 30, 2_000: 60, 20_000: 300, 200_000: 240}
 SCALING_TIMEOUT = 600   # the 160k run took 223 s once and passed 240 s the next time
 
 # --quick: what CI runs (under 3 minutes): the foil, CGAL alpha wrapping and the hull at 2,000 points.

@@ -20,6 +20,10 @@ from .obstacles import Obstacles, build_obstacles
 from .params import FoilParams
 
 COARSE_VERTICES = 1000          # vertices aimed at on the coarsest level
+VERTICES_PER_POINT = 0.75       # final foil vertices per cloud point, by default: at 0.5 the
+                                # 20k models came 10-17% farther from their surfaces for 25%
+                                # less time (docs/design.md, "The final resolution")
+AUTO_VERTICES = (2562, 100_000) # and the bounds of that default
 STRING_STEP = 0.3               # strings are sampled every this many foil edges
 CONTACT_THICKNESS = 0.01        # default contact thickness, in point spacings, and its floor in
 MIN_CONTACT_THICKNESS = 1e-4    # the unit frame: the foil floats this far off the points, so it
@@ -89,7 +93,7 @@ def resolve_params(p: FoilParams, cloud: Cloud) -> Resolved:
 def plan_levels(p: FoilParams, cloud: Cloud) -> Plan:
     """Final vertex count from the cloud, then as many quadrupling levels as reach it from ~1000."""
     n_points = len(cloud.points)
-    target = p.target_vertices or int(np.clip(0.5 * n_points, 2562, 160_000))
+    target = p.target_vertices or int(np.clip(VERTICES_PER_POINT * n_points, *AUTO_VERTICES))
     if p.subdivisions is not None:
         subdivisions = p.subdivisions
     elif p.resolution is not None:

@@ -25,7 +25,8 @@ class FoilParams:
     """Midpoint-subdivision levels after the coarse level converges (each quadruples the faces).
     None: enough levels to reach ``target_vertices``."""
     target_vertices: int | None = None
-    """Final foil vertex count aimed at when ``subdivisions`` is None. None: from the point count."""
+    """Final foil vertex count aimed at when ``subdivisions`` is None. None: 0.75 per cloud point,
+    between 2,562 and 100,000 (``levels.VERTICES_PER_POINT``)."""
     margin: float = 0.15
     """Initial sphere radius is (1 + margin) times the largest distance of a point from the centre."""
 

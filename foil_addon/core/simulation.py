@@ -34,7 +34,7 @@ DIVERGENCE_RADIUS = 10.0   # unit frame: the cloud spans 1, the initial sphere a
 CONVERGENCE_WINDOW = 20    # the epsilon test also accepts a mean step over this many iterations
                            # below epsilon: contacts chatter in place, they no longer travel
 SETTLE_AFTER = 60          # iterations into the finest level after which the step cap decays,
-SETTLE_DECAY = 0.9         # by this factor per iteration: contacts that chatter come to rest,
+SETTLE_DECAY = 0.8         # by this factor per iteration: contacts that chatter come to rest,
                            # and the foil settles closer to the points than it does at full step
 SETTLE_SMOOTHING_REACH = 1.0  # edges: foil this close to a cloud point smooths with the cap too
 COLLAPSE_PASSES = 2        # rounds of fin collapses at one checkpoint (each is an independent set)

@@ -79,13 +79,14 @@ def test_the_vertex_count_is_the_simulations_own(kw):
 
 def test_the_frame_count_and_stride_bound_the_recorder():
     points = np.random.default_rng(1).normal(size=(500, 3))
-    p = FoilParams(resolution=200, subdivisions=0, max_iterations=300, epsilon=1e-12,
+    p = FoilParams(resolution=200, subdivisions=0, max_iterations=150, epsilon=1e-12,
                    record_every=3, max_frames=40)
     sim = FoilSimulation(points, p)
     held = 0
     while not sim.done:
         sim.step()
         held = max(held, len(sim._frames))
+    assert sim.iteration == p.max_iterations     # the longest run the estimate allows for
     frames, stride = budget.recorded_frames(p)
     assert held <= frames and sim._stride == stride
 
