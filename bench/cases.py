@@ -86,6 +86,9 @@ class Tier:
 # budget, so a slow foil can neither crowd the peers out nor run past the 20 minutes.
 # The other two models (spot, Suzanne) also run at 20k, with the foil and CGAL 4d only (about 90 s
 # of foil): the core issue's targets are stated for every model at 20,000 points.
+# In two slow hours at 5c7203e (peers 1.1-1.6 times as slow as at a608e38, itself a slow hour) the
+# 20k peers' 190 s left Open3D unrun on the L and star prisms and the 200k tier's 80 s cut CGAL 4d at
+# 45 s: 240 s and 120 s now.
 # The foil on the 200k bunny (about 10 minutes alone) and its scaling series (about 7 minutes) cannot
 # fit: they run with --all (the series alone: report.SCALING_COMMAND), and the default run gives their time to the foil's 20k clouds (40-90 s
 # each), so that the 20k comparison covers every cloud.
@@ -93,9 +96,9 @@ TIERS = (
     Tier("2k", 2_000, 0.0, ALL_METHODS, 130, 180),
     Tier("2k-noisy", 2_000, 0.005, ALL_METHODS, 50, 50, tag="2k-noisy"),
     Tier("20k", 20_000, 0.0, ("foil", "cgal_wrap_2x", "cgal_wrap_4x", "o3d_poisson", "o3d_bpa", "hull"),
-         190, 420, tag="20k"),
+         240, 420, tag="20k"),
     Tier("20k-models", 20_000, 0.0, ("foil", "cgal_wrap_4x"), 15, 160, tag="20k-models"),
-    Tier("200k", 200_000, 0.0, ("hull", "cgal_wrap_4x", "o3d_poisson"), 80, 0, tag="200k"),
+    Tier("200k", 200_000, 0.0, ("hull", "cgal_wrap_4x", "o3d_poisson"), 120, 0, tag="200k"),
 )
 METRICS_BUDGET_S = 400  # the figures of every mesh, two at a time (untimed), after the timed runs
 
