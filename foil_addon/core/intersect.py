@@ -30,6 +30,18 @@ def _size_bins(h: np.ndarray) -> list[np.ndarray]:
     return [np.flatnonzero(level == b) for b in np.unique(level)]
 
 
+def face_boxes(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(m, 3) lower and upper corners of each face's axis-aligned box. Three gathers and
+    element-wise minima: reducing ``V[F]`` over its axis of three corners takes several times
+    as long, and the frame tests take boxes of thousands of faces in hundreds of frames."""
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    lo = np.minimum(a, b)
+    np.minimum(lo, c, out=lo)
+    hi = np.maximum(a, b, out=a)
+    np.maximum(hi, c, out=hi)
+    return lo, hi
+
+
 def _boxes_overlap(lo, hi, i, j) -> np.ndarray:
     """Whether the closed boxes of faces ``i`` and ``j`` overlap, pair by pair."""
     keep = np.empty(len(i), dtype=bool)
@@ -52,8 +64,7 @@ def candidate_chunks(V: np.ndarray, F: np.ndarray, faces: np.ndarray | None = No
     search radius of all the others; a crumpled mesh whose boxes all overlap is walked through in
     pieces of about _BROAD_CAP pairs instead of exhausting memory.
     """
-    T = V[F]
-    lo, hi = T.min(axis=1), T.max(axis=1)
+    lo, hi = face_boxes(V, F)
     if faces is None:
         faces = np.arange(len(F))
     centre, hmax = (lo + hi) / 2, ((hi - lo) / 2).max(axis=1)
@@ -257,7 +268,7 @@ def crossing_faces_in_frames(frames: Iterable[np.ndarray], F, faces: np.ndarray,
         batch = [np.asarray(V, dtype=np.float64) for V in itertools.islice(frames, window)]
         if not batch:
             break
-        boxes = [(T.min(axis=1), T.max(axis=1)) for T in (V[F] for V in batch)]
+        boxes = [face_boxes(V, F) for V in batch]
         swept_lo = np.minimum.reduce([lo for lo, _ in boxes])
         swept_hi = np.maximum.reduce([hi for _, hi in boxes])
         rows, near = _box_candidates(swept_lo, swept_hi, F, faces, apart, others)

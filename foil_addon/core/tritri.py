@@ -5,7 +5,10 @@ edges). An edge meets a triangle it is not coplanar with iff its ends are not st
 of the plane and the three Pluecker orientations against the triangle's edges agree in sign
 (zeros included, so touching counts). Coplanar cases go to a 2D separating-axis test. Only signs
 of orientation determinants are used (``exact.orient``: float64 with exact integer arithmetic where
-round-off could flip the sign): no tolerances, no divisions.
+round-off could flip the sign): no tolerances, no divisions. Before them, a float separating-axis
+filter (``separated``) sets apart the pairs whose gap is far beyond round-off; it can only say
+"apart" where the exact test would, so the verdicts are the same, at a fraction of the cost where
+pairs lie nearly in one plane.
 """
 
 from __future__ import annotations
@@ -15,6 +18,10 @@ import numpy as np
 from .exact import orient
 
 _NEXT = [1, 2, 0]
+# What the float gap between two projections may be off by, relative to the sum of the terms'
+# magnitudes: each dot product of three terms by 3 eps of it, the two by 6 eps, and the
+# subtraction's own rounding stays within the other 2 eps.
+_SEPARATION_ERROR = 8.0 * np.finfo(np.float64).eps
 _DROP = np.array([[1, 2], [0, 2], [0, 1]])
 
 
@@ -67,8 +74,57 @@ def segment_triangle(a, b, tri) -> np.ndarray:
     return hit
 
 
+def separated(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    """(N,) bool: float arithmetic alone shows triangles P[i] and Q[i] (N, 3, 3) to be apart.
+
+    An axis along which the two triangles' corners project to disjoint intervals separates
+    them, whatever the axis' own round-off (it is some fixed vector): only the rounding of the
+    projections must be covered, and a gap larger than its bound is. The axes tried are the two
+    normals, then, for pairs they leave, the edge normals within each plane. Those settle pairs
+    that lie nearly in one plane (pieces of one face of a coarse frame), whose orientation signs
+    are round-off and would need exact arithmetic. False says nothing: the exact test decides.
+    """
+    eP, eQ = P[:, _NEXT] - P, Q[:, _NEXT] - Q
+    normals = np.stack([np.cross(eP[:, 0], eP[:, 1]), np.cross(eQ[:, 0], eQ[:, 1])], axis=1)
+    apart = _apart_along(normals, P, Q)
+    rest = np.flatnonzero(~apart)
+    if len(rest):
+        nP, nQ = normals[rest, :1], normals[rest, 1:]
+        in_planes = np.concatenate([np.cross(nP, eP[rest]), np.cross(nQ, eQ[rest])], axis=1)
+        apart[rest] = _apart_along(in_planes, P[rest], Q[rest])
+    return apart
+
+
+def _apart_along(axes: np.ndarray, P: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    """(N,) whether one of ``axes`` (N, a, 3) parts P[i] from Q[i] by more than round-off."""
+    size = _largest(*np.abs(np.concatenate([P, Q], axis=1)).swapaxes(0, 1))          # (N, 3)
+    bound = _SEPARATION_ERROR * np.einsum("nak,nk->na", np.abs(axes), size)
+    on_p = [np.einsum("nak,nk->na", axes, P[:, c]) for c in range(3)]              # 3 x (N, a)
+    on_q = [np.einsum("nak,nk->na", axes, Q[:, c]) for c in range(3)]
+    gap = np.maximum(np.minimum(np.minimum(*on_q[:2]), on_q[2]) - _largest(*on_p),
+                     np.minimum(np.minimum(*on_p[:2]), on_p[2]) - _largest(*on_q))
+    return (gap > bound).any(axis=1)
+
+
+def _largest(*arrays):
+    """Element-wise maximum of a few arrays (faster than reducing a stack of them)."""
+    out = np.maximum(arrays[0], arrays[1])
+    for a in arrays[2:]:
+        np.maximum(out, a, out=out)
+    return out
+
+
 def triangles_intersect(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
     """Closed triangles P[i] (N, 3, 3) and Q[i] meet anywhere (touching included)?"""
+    out = np.zeros(len(P), dtype=bool)
+    rest = np.flatnonzero(~separated(P, Q))
+    if len(rest):
+        out[rest] = _triangles_intersect(P[rest], Q[rest])
+    return out
+
+
+def _triangles_intersect(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    """``triangles_intersect`` from the orientation signs alone."""
     dQ = plane_values(P, Q)  # Q's vertices against P's plane
     dP = plane_values(Q, P)
     out = np.zeros(len(P), dtype=bool)

@@ -411,6 +411,60 @@ def test_subdivided_mesh_has_no_self_intersection():
     assert len(self_intersections(V, F)) == 0
 
 
+def _pieces_of_one_face(seed):
+    """A rotated triangle cut by three midpoint subdivisions: its 64 pieces lie in its plane
+    only up to round-off. Every pair of pieces, and whether the two share a corner."""
+    from scipy.spatial.transform import Rotation
+    from foil_addon.core.mesh import subdivide_midpoint
+    V = Rotation.random(random_state=seed).apply(np.eye(3)) * 0.37 + [0.2, -0.4, 0.9]
+    F = np.array([[0, 1, 2]])
+    for _ in range(3):
+        F, prolong = subdivide_midpoint(F, len(V))
+        V = prolong @ V
+    i, j = np.triu_indices(len(F), 1)
+    return V[F[i]], V[F[j]], (F[i][:, :, None] == F[j][:, None, :]).any(axis=(1, 2))
+
+
+@pytest.mark.parametrize("seed", [2, 9])
+def test_float_separation_parts_pieces_of_one_face_that_share_no_corner(seed):
+    from foil_addon.core.tritri import separated
+    P, Q, shared = _pieces_of_one_face(seed)
+    apart = separated(P, Q)
+    assert apart[~shared].all()
+    assert not apart[shared].any()          # touching pieces: the gap is round-off, never enough
+
+
+def test_float_separation_never_parts_triangles_that_barely_touch():
+    """Q's corner placed on P (up to round-off) or a hair off it: whatever the exact signs say,
+    the float filter must not call apart a pair that meets."""
+    from foil_addon.core.tritri import _triangles_intersect, separated
+    rng = np.random.default_rng(5)
+    P = rng.random((20000, 3, 3))
+    w = rng.dirichlet([1, 1, 1], size=20000)
+    Q = rng.random((20000, 3, 3))
+    normal = np.cross(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0])
+    offset = rng.choice([0.0, 1e-16, -1e-16, 1e-13], size=20000)[:, None] * normal
+    Q[:, 0] = np.einsum("nk,nkc->nc", w, P) + offset
+    meets = _triangles_intersect(P, Q)
+    assert 0.05 < meets.mean() < 0.95            # both verdicts occur at this scale
+    assert not (separated(P, Q) & meets).any()
+
+
+def test_pieces_of_one_face_need_no_exact_arithmetic(monkeypatch):
+    """Nearly coplanar pairs are what sends the orientation signs to exact arithmetic; the float
+    separation settles those that share no corner before any sign is taken."""
+    from foil_addon.core import exact
+    P, Q, shared = _pieces_of_one_face(4)
+
+    def no_exact(*args):
+        raise AssertionError("exact arithmetic was needed")
+
+    monkeypatch.setattr(exact, "_exact_signs", no_exact)
+    assert not triangles_intersect(P[~shared], Q[~shared]).any()
+    with pytest.raises(AssertionError, match="exact arithmetic"):
+        triangles_intersect(P[shared], Q[shared])      # touching ones still go the exact way
+
+
 def test_exact_orientation_sign_of_nearly_coplanar_points():
     from fractions import Fraction
     from foil_addon.core.exact import orient
