@@ -37,6 +37,7 @@ from .flips import History, Quads, zone_mesh
 from .intersect import crossing_faces, crossing_faces_in_frames
 from .mesh import Topology, face_normals_areas, row_table
 from .quality import triangle_min_angles
+from .vectors import norms
 
 MAX_TURN = 45.0    # degrees a changed face's normal may turn in the current foil
 MIN_ANGLE = 15.0   # degrees: the smallest angle a changed face may have in the current foil
@@ -60,7 +61,7 @@ def collapse_fin_edges(x: np.ndarray, topo: Topology, fin: np.ndarray, fixed: np
     cand = np.flatnonzero(fin[p] & fin[q] & ~fixed[p] & ~fixed[q]
                           & (degree[p] + degree[q] - 4 <= max_degree)
                           & (degree[quads.c1] > 4) & (degree[quads.c2] > 4))
-    length = np.linalg.norm(x[p[cand]] - x[q[cand]], axis=1)
+    length = norms(x[p[cand]] - x[q[cand]])
     cand, length = cand[length < limit], length[length < limit]
     cand = cand[np.argsort(length, kind="stable")]
     cand = cand[link_condition(topo.adjacency, p[cand], q[cand])]

@@ -19,6 +19,7 @@ from scipy.spatial import cKDTree
 from . import parallel
 from .containment import AB, AC, E, F, G, INV, FaceFrames, dot, dot3
 from .mesh import Topology, face_normals_areas, row_table
+from .vectors import cross, norms
 
 SUPPORT_NEIGHBOURS = 16
 SAME_SHEET_COS = 0.5   # colliding vertices whose normals agree this well lie on one sheet
@@ -72,7 +73,7 @@ def self_collision(x: np.ndarray, normals: np.ndarray, free: np.ndarray, topo: T
     i, j, d = i[keep], j[keep], d[keep]
     if len(i) == 0:
         return shift
-    length = np.linalg.norm(d, axis=1)
+    length = norms(d)
     same = dot(normals[i], normals[j]) > SAME_SHEET_COS
     wi, wj = free[i].astype(float), free[j].astype(float)
     share = (gap - length) / np.maximum(wi + wj, 1.0)
@@ -213,7 +214,7 @@ def point_face_contact(x: np.ndarray, free: np.ndarray, topo: Topology, around: 
         dist, nearest = parallel.step_tree(x).query(points, k=1, distance_upper_bound=reach,
                                          workers=parallel.workers(len(points)))
     else:   # each point's nearest vertex, as the enclosure guard last found it
-        dist = np.linalg.norm(x[nearest] - points, axis=1)
+        dist = norms(x[nearest] - points)
         dist[dist > reach] = np.inf
     near = np.isfinite(dist)
     if not near.any():
@@ -224,9 +225,9 @@ def point_face_contact(x: np.ndarray, free: np.ndarray, topo: Topology, around: 
     fid = np.where(valid, cand, 0)
     # Per-face data once, then three dot products per point-face pair.
     frames = FaceFrames(x, topo.faces)
-    cross = np.cross(frames.rows[AB].T, frames.rows[AC].T)
-    double_area = np.linalg.norm(cross, axis=1)
-    unit = cross / np.maximum(double_area, 1e-300)[:, None]
+    twice_area = cross(frames.rows[AB].T, frames.rows[AC].T)
+    double_area = norms(twice_area)
+    unit = twice_area / np.maximum(double_area, 1e-300)[:, None]
     rows, ap, d1, d2, _ = frames.around(p, fid)
     height = dot3(np.take(unit.T, fid, axis=1), ap)
     e, fg, g, inv = rows[E], rows[F], rows[G], rows[INV]

@@ -25,6 +25,7 @@ from . import parallel
 from .distance import point_mesh_distance
 from .mesh import (Topology, edge_face_pairs, edge_lengths, face_edge_index, face_normals_areas,
                    row_table, vertex_normals)
+from .vectors import cross, norms
 
 GUARD_ROUNDS = 5    # stages of putting faces back (per point) before the whole step is undone
 MAX_GUARD_ROUNDS = 10  # rounds of tests in one guard, whatever the stages
@@ -132,8 +133,8 @@ def _vertex_pseudo_normals(x, faces, around, v):
     k = np.argmax(F == v[:, None, None], axis=2)                # v's corner in each face
     a, b, c = (np.take_along_axis(F, ((k + s) % 3)[..., None], axis=2)[..., 0] for s in range(3))
     u, w = x[b] - x[a], x[c] - x[a]
-    n = np.cross(u, w)
-    angle = np.where(valid, np.arctan2(np.linalg.norm(n, axis=-1), dot(u, w)), 0.0)
+    n = cross(u, w)
+    angle = np.where(valid, np.arctan2(norms(n), dot(u, w)), 0.0)
     return (angle[..., None] * _unit(n)).sum(axis=1)
 
 
@@ -274,13 +275,13 @@ def signed_depths(x, topo, around, face_edges, edge_faces, points, nearest,
         rim = np.flatnonzero(~touches)
         if len(rim) == 0:
             break
-        gaps = np.linalg.norm(x[corners[rim]] - points[rim, None, :], axis=2)
+        gaps = norms(x[corners[rim]] - points[rim, None, :])
         at[rim] = corners[rim, np.argmin(gaps, axis=1)]
         closest[rim], feat[rim], f[rim] = _closest_around(frames, candidates, points[rim],
                                                           at[rim])
     normal = feature_normals(x, topo, around, face_edges, edge_faces, f, feat, topo.faces[f])
     gap = points - closest
-    d = np.linalg.norm(gap, axis=1)
+    d = norms(gap)
     sign = np.where(dot(gap, normal) > 0, -1.0, 1.0)
     return Depths(sign * d, f)
 
@@ -369,7 +370,7 @@ class Containment:
         p, faces = self.points[ids], self.level[0].faces
         _, face = point_mesh_distance(x, faces, p, return_face=True)
         corners = faces[face]
-        gaps = np.linalg.norm(x[corners] - p[:, None, :], axis=2)
+        gaps = norms(x[corners] - p[:, None, :])
         start = corners[np.arange(len(ids)), np.argmin(gaps, axis=1)]
         found = self._depths(x, p, start)
         self.nearest[ids] = start
@@ -456,7 +457,7 @@ class Containment:
         back = np.zeros(len(x), dtype=bool)
         self.undone = False
         if changed is None:
-            step = np.linalg.norm(x - x_old, axis=1)
+            step = norms(x - x_old)
             proposed = self._near(self.travel + step, np.max)
             near = self.depth - (proposed[self.nearest] - self.stamp) <= self.allowance
             swept = self.sweep + float(step.max(initial=0.0)) - self.sweep_stamp
@@ -512,7 +513,7 @@ class Containment:
             share = np.where(whole[rows], 0.0, 0.5)[:, None]
             put_back = x_old[rows] + share * (x[rows] - x_old[rows])
             moved = np.zeros(len(x))
-            moved[rows] = np.linalg.norm(x[rows] - put_back, axis=1)
+            moved[rows] = norms(x[rows] - put_back)
             x[rows] = put_back
             back |= moved > 0
             margin -= self._reach(moved, np.max)[self.nearest[due]]
@@ -528,7 +529,7 @@ class Containment:
         else:
             self.undone_streak = 0
         if changed is None:    # a later guard of the step only puts vertices back: no travel
-            moved = np.linalg.norm(x - x_old, axis=1)
+            moved = norms(x - x_old)
             self.travel += moved
             self.sweep += float(moved.max(initial=0.0))
         return back

@@ -18,6 +18,7 @@ from typing import NamedTuple
 
 import numpy as np
 from scipy.spatial import cKDTree
+from .vectors import cross, norms
 
 _K0 = 8
 _PAIRS = 1 << 19
@@ -38,10 +39,10 @@ def _segment_sq(p, a, b):
 
 def point_triangle_sq(p, a, b, c) -> np.ndarray:
     """Squared exact distance from p[i] to the closed triangle (a[i], b[i], c[i]), batched."""
-    n = np.cross(b - a, c - a)
+    n = cross(b - a, c - a)
     nn = _dot(n, n)
-    inside = ((_dot(np.cross(b - a, p - a), n) >= 0) & (_dot(np.cross(c - b, p - b), n) >= 0)
-              & (_dot(np.cross(a - c, p - c), n) >= 0) & (nn > 0))
+    inside = ((_dot(cross(b - a, p - a), n) >= 0) & (_dot(cross(c - b, p - b), n) >= 0)
+              & (_dot(cross(a - c, p - c), n) >= 0) & (nn > 0))
     edge = np.minimum(np.minimum(_segment_sq(p, a, b), _segment_sq(p, b, c)), _segment_sq(p, c, a))
     plane = _dot(p - a, n) ** 2 / np.maximum(nn, 1e-300)
     return np.where(inside, np.minimum(plane, edge), edge)
@@ -59,9 +60,9 @@ def _planes(T):
     A degenerate face gets a zero normal: its plane bound is then 0 and never rules it out.
     """
     e1, e2 = T[:, 1] - T[:, 0], T[:, 2] - T[:, 0]
-    normal = np.cross(e1, e2)
-    length = np.linalg.norm(normal, axis=1)
-    spread = np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1)
+    normal = cross(e1, e2)
+    length = norms(normal)
+    spread = norms(e1) * norms(e2)
     normal = np.divide(normal, length[:, None], out=np.zeros_like(normal), where=length[:, None] > 0)
     tilt = np.divide(spread, length, out=np.zeros_like(length), where=length > 0)
     return normal, _dot(normal, T[:, 0]), tilt
@@ -79,7 +80,7 @@ def point_mesh_distance(V, F, Q, return_face: bool = False):
         raise ValueError("point_mesh_distance: the mesh has no faces")
     T = V[F]
     cent = T.mean(axis=1)
-    rad = np.linalg.norm(T - cent[:, None], axis=2).max(axis=1)
+    rad = norms(T - cent[:, None]).max(axis=1)
     normal, offset, tilt = _planes(T)
     scale = np.abs(T).max(axis=(1, 2)) + rad  # the size of the face's coordinates, for rounding
     best, bound = np.full(len(Q), np.inf), np.full(len(Q), np.inf)
@@ -148,7 +149,7 @@ def point_mesh_distance(V, F, Q, return_face: bool = False):
 
 def face_areas(V, F) -> np.ndarray:
     T = np.asarray(V, dtype=np.float64)[np.asarray(F, dtype=np.int64).reshape(-1, 3)]
-    return 0.5 * np.linalg.norm(np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0]), axis=1)
+    return 0.5 * norms(cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0]))
 
 
 def sample_surface(V, F, n: int, rng=None) -> np.ndarray:

@@ -35,6 +35,7 @@ from scipy.spatial import cKDTree
 
 from .intersect import crossing_faces, crossing_faces_in_frames
 from .quality import triangle_min_angles
+from .vectors import cross, norms
 
 MAX_DIHEDRAL = 30.0    # degrees between the two faces' normals in the final foil
 FRAME_DIHEDRAL = 90.0  # degrees between them in any recorded frame
@@ -88,12 +89,12 @@ def _keeps_facing(P, Q, C1, C2, max_dihedral: float) -> np.ndarray:
     ``max_dihedral`` degrees along either diagonal, and both flipped triangles face the way the
     pair does: the tetrahedron of the four corners is thin, before and after the flip."""
     def within(u, v):
-        lengths = np.linalg.norm(u, axis=-1) * np.linalg.norm(v, axis=-1)
+        lengths = norms(u) * norms(v)
         return (np.einsum("...k,...k->...", u, v) >= np.cos(np.radians(max_dihedral)) * lengths) \
             & (lengths > 0)
 
-    n1, n2 = np.cross(Q - P, C1 - P), np.cross(P - Q, C2 - Q)
-    g1, g2 = np.cross(C2 - P, C1 - P), np.cross(C1 - Q, C2 - Q)
+    n1, n2 = cross(Q - P, C1 - P), cross(P - Q, C2 - Q)
+    g1, g2 = cross(C2 - P, C1 - P), cross(C1 - Q, C2 - Q)
     pair = n1 + n2
     return (within(n1, n2) & within(g1, g2) & (np.einsum("...k,...k->...", g1, pair) > 0)
             & (np.einsum("...k,...k->...", g2, pair) > 0))
@@ -113,7 +114,7 @@ def _exposes(x, quads: Quads, tree: cKDTree, points: np.ndarray, allowance: floa
     edge is a valley, above either where it is a ridge; a ridge flipped becomes a valley."""
     corners = x[np.stack([quads.p, quads.q, quads.c1, quads.c2], axis=1)]      # (c, 4, 3)
     centre = corners.mean(axis=1)
-    radius = np.linalg.norm(corners - centre[:, None], axis=2).max(axis=1)
+    radius = norms(corners - centre[:, None]).max(axis=1)
     exposes = np.zeros(len(radius), dtype=bool)
     # Quads of like size together, so that one large quad does not widen every search.
     for rows in np.array_split(np.argsort(radius), max(1, len(radius) // SEARCH_CHUNK)):
@@ -133,8 +134,8 @@ def _cuts(corners: np.ndarray, s: np.ndarray, allowance: float) -> np.ndarray:
     P, Q, C1, C2 = (corners[:, k] for k in range(4))
 
     def height(s, a, b, c):      # signed distances of s above the planes of (a, b, c)
-        n = np.cross(b - a, c - a)
-        return np.einsum("ik,ik->i", s - a, n) / np.maximum(np.linalg.norm(n, axis=1), 1e-300)
+        n = cross(b - a, c - a)
+        return np.einsum("ik,ik->i", s - a, n) / np.maximum(norms(n), 1e-300)
 
     old = np.stack([height(s, P, Q, C1), height(s, Q, P, C2)])
     new = np.stack([height(s, P, C2, C1), height(s, Q, C1, C2)])

@@ -9,6 +9,7 @@ import numpy as np
 
 from . import parallel
 from .mesh import Topology
+from .vectors import cross, norms
 
 
 def _stretch(length: np.ndarray, rest: np.ndarray, tension_only: bool) -> np.ndarray:
@@ -33,7 +34,7 @@ def spring_forces(x: np.ndarray, topo: Topology, rest: np.ndarray, k_edge: np.nd
     compression; pushing springs make the membrane buckle into folds where it is squeezed).
     """
     d = x[topo.edges[:, 1]] - x[topo.edges[:, 0]]
-    length = np.linalg.norm(d, axis=1)
+    length = norms(d)
     magnitude = k_edge * _stretch(length, rest, tension_only) / rest
     f_edge = (magnitude / np.maximum(length, 1e-300))[:, None] * d
     return topo.edge_incidence @ f_edge
@@ -42,7 +43,7 @@ def spring_forces(x: np.ndarray, topo: Topology, rest: np.ndarray, k_edge: np.nd
 def spring_energy(x: np.ndarray, topo: Topology, rest: np.ndarray, k_edge: np.ndarray,
                   tension_only: bool = False) -> float:
     """Elastic energy whose negative gradient is ``spring_forces``: sum k (|d| - L)^2 / (2 L)."""
-    length = np.linalg.norm(x[topo.edges[:, 1]] - x[topo.edges[:, 0]], axis=1)
+    length = norms(x[topo.edges[:, 1]] - x[topo.edges[:, 0]])
     return float(np.sum(k_edge * _stretch(length, rest, tension_only) ** 2 / (2.0 * rest)))
 
 
@@ -50,7 +51,7 @@ def pressure_forces(x: np.ndarray, topo: Topology, pressure: float) -> np.ndarra
     """Uniform contractive pressure: -p n_f A_f / 3 on each corner of every face."""
     f = topo.faces
     a, b, c = x[f[:, 0]], x[f[:, 1]], x[f[:, 2]]
-    area_normal = 0.5 * np.cross(b - a, c - a)          # n_f A_f
+    area_normal = 0.5 * cross(b - a, c - a)          # n_f A_f
     return topo.face_scatter @ (-pressure / 3.0 * area_normal)
 
 

@@ -16,6 +16,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .tritri import plane_values, segment_triangle, triangles_intersect
+from .vectors import cross
 
 _CHUNK = 100_000  # pairs per exact test batch
 _BROAD_CAP = 4_000_000  # candidate pairs per broad-phase piece
@@ -159,7 +160,7 @@ def pairs_intersect(V: np.ndarray, F: np.ndarray, pairs: np.ndarray) -> np.ndarr
         w = V[Fi[sel][rows, (ka + 2) % 3]]
         a = V[Fi[sel][rows, ka]]
         b = V[Fj[sel][rows, kb]]
-        na, nb = np.cross(w - u, a - u), np.cross(w - u, b - u)
+        na, nb = cross(w - u, a - u), cross(w - u, b - u)
         coplanar = np.einsum("nk,nk->n", b - u, na) == 0
         out[sel] = coplanar & (np.einsum("nk,nk->n", na, nb) > 0)
     return out

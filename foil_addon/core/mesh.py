@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+from .vectors import cross, norms
 
 
 def unique_edges(faces: np.ndarray) -> np.ndarray:
@@ -85,28 +86,28 @@ def edge_face_pairs(face_edges: np.ndarray, n_edges: int) -> np.ndarray:
 def face_normals_areas(x: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Unit outward normals (m, 3) and areas (m,) of the faces (counter-clockwise = outward)."""
     a, b, c = x[faces[:, 0]], x[faces[:, 1]], x[faces[:, 2]]
-    cross = np.cross(b - a, c - a)
-    double_area = np.linalg.norm(cross, axis=1)
-    normals = cross / np.maximum(double_area, 1e-300)[:, None]
+    twice_area = cross(b - a, c - a)
+    double_area = norms(twice_area)
+    normals = twice_area / np.maximum(double_area, 1e-300)[:, None]
     return normals, 0.5 * double_area
 
 
 def vertex_normals(x: np.ndarray, topo: Topology) -> np.ndarray:
     """Area-weighted unit vertex normals."""
     a, b, c = x[topo.faces[:, 0]], x[topo.faces[:, 1]], x[topo.faces[:, 2]]
-    weighted = np.cross(b - a, c - a)
+    weighted = cross(b - a, c - a)
     n = topo.face_scatter @ weighted
-    return n / np.maximum(np.linalg.norm(n, axis=1), 1e-300)[:, None]
+    return n / np.maximum(norms(n), 1e-300)[:, None]
 
 
 def edge_lengths(x: np.ndarray, edges: np.ndarray) -> np.ndarray:
-    return np.linalg.norm(x[edges[:, 1]] - x[edges[:, 0]], axis=1)
+    return norms(x[edges[:, 1]] - x[edges[:, 0]])
 
 
 def enclosed_volume(x: np.ndarray, faces: np.ndarray) -> float:
     """Signed volume (positive for an outward-oriented closed mesh)."""
     a, b, c = x[faces[:, 0]], x[faces[:, 1]], x[faces[:, 2]]
-    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
+    return float(np.einsum("ij,ij->i", a, cross(b, c)).sum() / 6.0)
 
 
 def orient_outward(x: np.ndarray, faces: np.ndarray, centre: np.ndarray) -> np.ndarray:

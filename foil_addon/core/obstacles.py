@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial import cKDTree
+from .vectors import norms
 
 STRING_NEIGHBOURS = 6
 MAX_OBSTACLES = 6_000_000
@@ -41,7 +42,7 @@ def neighbour_strings(points: np.ndarray, k: int = STRING_NEIGHBOURS) -> np.ndar
 def sample_strings(points: np.ndarray, strings: np.ndarray, step: float) -> np.ndarray:
     """Points every ``step`` along each string, endpoints excluded."""
     a, b = points[strings[:, 0]], points[strings[:, 1]]
-    count = np.maximum(np.ceil(np.linalg.norm(b - a, axis=1) / step).astype(np.int64) - 1, 0)
+    count = np.maximum(np.ceil(norms(b - a) / step).astype(np.int64) - 1, 0)
     total = int(count.sum())
     if total > MAX_OBSTACLES:
         count = np.minimum(count, max(1, MAX_OBSTACLES // max(len(strings), 1)))

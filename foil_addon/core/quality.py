@@ -13,6 +13,7 @@ from .distance import (SurfaceDistance, chamfer_hausdorff, face_areas, point_mes
                        sample_surface)
 from .intersect import has_self_intersection, intersecting_faces, self_intersections
 from .topology import MeshTopology, edge_topology, unique_edges
+from .vectors import cross, norms
 from .winding import winding_numbers, winding_numbers_exact
 
 __all__ = [
@@ -31,16 +32,16 @@ def _corners(V, F):
 def triangle_min_angles(V, F) -> np.ndarray:
     """Smallest interior angle of each face in degrees (m,); 0 for degenerate faces."""
     _, to_next, to_prev = _corners(V, F)
-    cross = np.linalg.norm(np.cross(to_next, to_prev), axis=2)
+    twice_area = norms(cross(to_next, to_prev))
     dot = np.einsum("fck,fck->fc", to_next, to_prev)
-    return np.degrees(np.arctan2(cross, dot)).min(axis=1)
+    return np.degrees(np.arctan2(twice_area, dot)).min(axis=1)
 
 
 def degenerate_faces(V, F, rel_tol: float = 1e-12) -> np.ndarray:
     """(m,) bool: a repeated vertex index, or twice the area <= rel_tol * longest edge squared."""
     F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
     _, to_next, to_prev = _corners(V, F)
-    double_area = np.linalg.norm(np.cross(to_next[:, 0], to_prev[:, 0]), axis=1)
+    double_area = norms(cross(to_next[:, 0], to_prev[:, 0]))
     longest_sq = np.einsum("fck,fck->fc", to_next, to_next).max(axis=1)
     repeated = (F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 2] == F[:, 0])
     return repeated | (double_area <= rel_tol * longest_sq)

@@ -25,6 +25,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .flips import Quads
+from .vectors import norms
 
 
 def _earlier_uses(order: np.ndarray, ids: np.ndarray) -> np.ndarray:
@@ -48,7 +49,7 @@ def split_long_edges(x: np.ndarray, faces: np.ndarray, degree: np.ndarray, limit
     """
     n = len(x)
     quads = Quads.of(faces, n)
-    length = np.linalg.norm(x[quads.p] - x[quads.q], axis=1)
+    length = norms(x[quads.p] - x[quads.q])
     candidate = np.flatnonzero((length > limit) & (degree[quads.c1] < max_degree)
                                & (degree[quads.c2] < max_degree)
                                & (True if keep_out is None

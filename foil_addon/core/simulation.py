@@ -25,6 +25,7 @@ from .quality import triangle_min_angles
 from .params import FoilParams
 from .result import STAT_KEYS, WrapResult
 from .sphere import initial_foil
+from .vectors import norms
 
 
 COARSE_LEVEL_BUDGET = 250  # a coarse level only prepares the next one: it need not settle fully
@@ -69,7 +70,7 @@ class FoilSimulation:
         self.resolved = resolve_params(self.params, self.cloud)
         self.plan = plan_levels(self.params, self.cloud)
         centre = np.zeros(3)
-        radius = (1.0 + self.params.margin) * float(np.linalg.norm(self.cloud.points, axis=1).max())
+        radius = (1.0 + self.params.margin) * float(norms(self.cloud.points).max())
         x, faces = initial_foil(self.plan.resolution, centre, radius)
         self.x = x
         self.v = np.zeros_like(x)
@@ -188,12 +189,12 @@ class FoilSimulation:
         vn = np.einsum("ij,ij->i", self.v[touched], normals[touched])
         self.v[touched] -= vn[:, None] * normals[touched]
         self.v[self.fixed | reverted] = 0.0
-        displacement = float(np.linalg.norm(x - x_old, axis=1).max())
+        displacement = float(norms(x - x_old).max())
         self.x = x
         self._window.append(x.copy())
         if len(self._window) > CONVERGENCE_WINDOW + 1:
             self._window.pop(0)
-        drift = (float(np.linalg.norm(x - self._window[0], axis=1).max()) / (len(self._window) - 1)
+        drift = (float(norms(x - self._window[0]).max()) / (len(self._window) - 1)
                  if len(self._window) > CONVERGENCE_WINDOW else np.inf)
         self.iteration += 1
         self._last_displacement = displacement
@@ -598,7 +599,7 @@ class FoilSimulation:
 
 def _clip_rows(d: np.ndarray, cap: float) -> np.ndarray:
     """Scale rows of ``d`` longer than ``cap`` down to ``cap``: no vertex jumps past a contact."""
-    length = np.linalg.norm(d, axis=1)
+    length = norms(d)
     return d * np.minimum(1.0, cap / np.maximum(length, 1e-300))[:, None]
 
 

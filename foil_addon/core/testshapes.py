@@ -5,12 +5,13 @@ from __future__ import annotations
 import numpy as np
 
 from .topology import unique_edges
+from .vectors import cross
 
 
 def signed_volume(V, F) -> float:
     """Enclosed volume, positive for outward-oriented closed meshes."""
     T = np.asarray(V, dtype=np.float64)[np.asarray(F)]
-    return float(np.einsum("ij,ij->", T[:, 0], np.cross(T[:, 1], T[:, 2])) / 6.0)
+    return float(np.einsum("ij,ij->", T[:, 0], cross(T[:, 1], T[:, 2])) / 6.0)
 
 
 def _outward(V, F):

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from .exact import orient
+from .vectors import cross
 
 _NEXT = [1, 2, 0]
 # What the float gap between two projections may be off by, relative to the sum of the terms'
@@ -44,7 +45,7 @@ def coplanar_segment_triangle(a, b, tri) -> np.ndarray:
     Projects on the coordinate plane most parallel to the triangle and looks for a separating axis
     among the triangle's edge normals and the segment's normal.
     """
-    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    n = cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     keep = _DROP[np.argmax(np.abs(n), axis=1)]  # (N, 2)
     t2 = np.take_along_axis(tri, keep[:, None, :], axis=2)  # (N, 3, 2)
     s2 = np.take_along_axis(np.stack([a, b], axis=1), keep[:, None, :], axis=2)  # (N, 2, 2)
@@ -85,12 +86,12 @@ def separated(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
     are round-off and would need exact arithmetic. False says nothing: the exact test decides.
     """
     eP, eQ = P[:, _NEXT] - P, Q[:, _NEXT] - Q
-    normals = np.stack([np.cross(eP[:, 0], eP[:, 1]), np.cross(eQ[:, 0], eQ[:, 1])], axis=1)
+    normals = np.stack([cross(eP[:, 0], eP[:, 1]), cross(eQ[:, 0], eQ[:, 1])], axis=1)
     apart = _apart_along(normals, P, Q)
     rest = np.flatnonzero(~apart)
     if len(rest):
         nP, nQ = normals[rest, :1], normals[rest, 1:]
-        in_planes = np.concatenate([np.cross(nP, eP[rest]), np.cross(nQ, eQ[rest])], axis=1)
+        in_planes = np.concatenate([cross(nP, eP[rest]), cross(nQ, eQ[rest])], axis=1)
         apart[rest] = _apart_along(in_planes, P[rest], Q[rest])
     return apart
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 from itertools import product
 
 import numpy as np
+from .vectors import cross, norms
 
 _PAIRS = 1 << 17  # (query, face) pairs evaluated at once: small enough to stay in cache
 _EXACT_BELOW = 1 << 22  # below this many pairs the exact sum is cheap enough
@@ -97,7 +98,7 @@ class _Nodes:
         self.centre = np.where(wsum[:, None] > 0, csum, plain)
         d = cent - self.centre[seg]
         self.radius = np.maximum.reduceat(
-            np.linalg.norm(T - self.centre[seg][:, None], axis=2).max(axis=1), starts)
+            norms(T - self.centre[seg][:, None]).max(axis=1), starts)
         # First moment M_ij = sum N_i d_j; second S_ijk = sum N_i (d_j d_k + face covariance).
         M = np.add.reduceat(N[:, :, None] * d[:, None, :], starts)
         e = T - cent[:, None, :]
@@ -134,8 +135,8 @@ class _Tree:
         cent = T.mean(axis=1)
         order, levels = kd_levels(cent, leaf)
         T, cent = T[order], cent[order]
-        N = 0.5 * np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0])  # vector area
-        area = np.linalg.norm(N, axis=1)
+        N = 0.5 * cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0])  # vector area
+        area = norms(N)
         levels = levels[::-3][::-1]  # every third binary level, keeping the finest
         self.levels = [_Nodes(T, cent, N, area, s) for s in levels]
         self.children = [np.searchsorted(fine, coarse)
@@ -167,7 +168,7 @@ class _Tree:
         rows = np.repeat(np.arange(len(q)), n_top)
         cells = np.tile(np.arange(n_top), len(q))
         for depth, nodes in enumerate(self.levels):
-            gap = np.linalg.norm(nodes.centre[cells] - q[rows], axis=1)
+            gap = norms(nodes.centre[cells] - q[rows])
             far = gap > beta * nodes.radius[cells]
             out += np.bincount(rows[far], nodes.far_field(q[rows[far]], cells[far]),
                                minlength=len(q))
