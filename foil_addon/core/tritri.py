@@ -21,8 +21,10 @@ from .vectors import cross
 _NEXT = [1, 2, 0]
 # What the float gap between two projections may be off by, relative to the sum of the terms'
 # magnitudes: each dot product of three terms by 3 eps of it, the two by 6 eps, and the
-# subtraction's own rounding stays within the other 2 eps.
+# subtraction's own rounding stays within the other 2 eps; products that underflow are off by
+# less than the smallest normal number, which the bound adds.
 _SEPARATION_ERROR = 8.0 * np.finfo(np.float64).eps
+_UNDERFLOW = np.finfo(np.float64).tiny
 _DROP = np.array([[1, 2], [0, 2], [0, 1]])
 
 
@@ -99,7 +101,7 @@ def separated(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
 def _apart_along(axes: np.ndarray, P: np.ndarray, Q: np.ndarray) -> np.ndarray:
     """(N,) whether one of ``axes`` (N, a, 3) parts P[i] from Q[i] by more than round-off."""
     size = _largest(*np.abs(np.concatenate([P, Q], axis=1)).swapaxes(0, 1))          # (N, 3)
-    bound = _SEPARATION_ERROR * np.einsum("nak,nk->na", np.abs(axes), size)
+    bound = _SEPARATION_ERROR * np.einsum("nak,nk->na", np.abs(axes), size) + _UNDERFLOW
     on_p = [np.einsum("nak,nk->na", axes, P[:, c]) for c in range(3)]              # 3 x (N, a)
     on_q = [np.einsum("nak,nk->na", axes, Q[:, c]) for c in range(3)]
     gap = np.maximum(np.minimum(np.minimum(*on_q[:2]), on_q[2]) - _largest(*on_p),
