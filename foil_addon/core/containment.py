@@ -123,7 +123,7 @@ def dot3(u, v):
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
-    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-300)
+    return v / np.maximum(norms(v), 1e-300)[..., None]
 
 
 def _vertex_pseudo_normals(x, faces, around, v):

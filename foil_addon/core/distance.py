@@ -18,6 +18,7 @@ from typing import NamedTuple
 
 import numpy as np
 from scipy.spatial import cKDTree
+
 from .vectors import cross, norms
 
 _K0 = 8

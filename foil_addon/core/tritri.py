@@ -89,18 +89,20 @@ def separated(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
     """
     eP, eQ = P[:, _NEXT] - P, Q[:, _NEXT] - Q
     normals = np.stack([cross(eP[:, 0], eP[:, 1]), cross(eQ[:, 0], eQ[:, 1])], axis=1)
-    apart = _apart_along(normals, P, Q)
+    size = _largest(*np.abs(np.concatenate([P, Q], axis=1)).swapaxes(0, 1))          # (N, 3)
+    apart = _apart_along(normals, P, Q, size)
     rest = np.flatnonzero(~apart)
     if len(rest):
         nP, nQ = normals[rest, :1], normals[rest, 1:]
         in_planes = np.concatenate([cross(nP, eP[rest]), cross(nQ, eQ[rest])], axis=1)
-        apart[rest] = _apart_along(in_planes, P[rest], Q[rest])
+        apart[rest] = _apart_along(in_planes, P[rest], Q[rest], size[rest])
     return apart
 
 
-def _apart_along(axes: np.ndarray, P: np.ndarray, Q: np.ndarray) -> np.ndarray:
-    """(N,) whether one of ``axes`` (N, a, 3) parts P[i] from Q[i] by more than round-off."""
-    size = _largest(*np.abs(np.concatenate([P, Q], axis=1)).swapaxes(0, 1))          # (N, 3)
+def _apart_along(axes: np.ndarray, P: np.ndarray, Q: np.ndarray,
+                 size: np.ndarray) -> np.ndarray:
+    """(N,) whether one of ``axes`` (N, a, 3) parts P[i] from Q[i] by more than round-off;
+    ``size`` (N, 3): the largest magnitude of each coordinate over the six corners."""
     bound = _SEPARATION_ERROR * np.einsum("nak,nk->na", np.abs(axes), size) + _UNDERFLOW
     on_p = [np.einsum("nak,nk->na", axes, P[:, c]) for c in range(3)]              # 3 x (N, a)
     on_q = [np.einsum("nak,nk->na", axes, Q[:, c]) for c in range(3)]
