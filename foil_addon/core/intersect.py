@@ -21,6 +21,7 @@ from .vectors import cross
 _CHUNK = 100_000  # pairs per exact test batch
 _BROAD_CAP = 4_000_000  # candidate pairs per broad-phase piece
 _MAX_BINS = 8
+_PROBES = 512  # faces whose neighbours are counted to estimate a search's pairs
 
 
 def _size_bins(h: np.ndarray) -> list[np.ndarray]:
@@ -58,6 +59,23 @@ def _overlapping(pairs, lo, hi):
     return pairs[_boxes_overlap(lo, hi, pairs[:, 0], pairs[:, 1])]
 
 
+def _parts(tree: cKDTree, ids: np.ndarray, centre: np.ndarray, other: cKDTree, r: float,
+           rng: np.random.Generator) -> list[tuple[np.ndarray, cKDTree]]:
+    """``ids`` (whose ``centre``s ``tree`` holds) in spatially compact parts, each with its own
+    tree, so that no part is expected to find more than half of _BROAD_CAP pairs within ``r``
+    (sup norm) in ``other``: one crowded region must not hold millions of pairs in memory at
+    once. The count is estimated from up to _PROBES random probes."""
+    if len(ids) * other.n <= _BROAD_CAP // 2:
+        return [(ids, tree)]
+    probe = rng.choice(len(ids), min(len(ids), _PROBES), replace=False)
+    near = other.query_ball_point(tree.data[probe], r, p=np.inf, return_length=True)
+    pieces = min(int(np.ceil(2.0 * near.mean() * len(ids) / _BROAD_CAP)), len(ids))
+    if pieces <= 1:
+        return [(ids, tree)]
+    return [(ids[part], cKDTree(centre[ids[part]]))
+            for part in np.array_split(tree.indices, pieces)]
+
+
 def candidate_chunks(V: np.ndarray, F: np.ndarray, faces: np.ndarray | None = None):
     """Yield arrays of face pairs (i < j) whose axis-aligned boxes overlap, in bounded chunks.
 
@@ -76,18 +94,12 @@ def candidate_chunks(V: np.ndarray, F: np.ndarray, faces: np.ndarray | None = No
     for a in range(len(bins)):
         for b in range(a, len(bins)):
             r = radius[a] + radius[b]
-            probe = rng.choice(len(bins[a]), min(len(bins[a]), 512), replace=False)
-            near = trees[b].query_ball_point(centre[bins[a][probe]], r, p=np.inf,
-                                             return_length=True)
-            pieces = int(np.ceil(2.0 * near.mean() * len(bins[a]) / _BROAD_CAP))
-            if pieces <= 1 and a == b:
+            parts = _parts(trees[a], bins[a], centre, trees[b], r, rng)
+            if len(parts) == 1 and a == b:
                 yield _overlapping(bins[a][trees[a].query_pairs(r, p=np.inf,
                                                                 output_type="ndarray")], lo, hi)
                 continue
-            for piece in np.array_split(trees[a].indices, max(pieces, 1)):
-                ids = bins[a][piece]
-                sub = cKDTree(centre[ids]) if pieces > 1 else trees[a]
-                ids = ids if pieces > 1 else bins[a]
+            for ids, sub in parts:
                 m = sub.sparse_distance_matrix(trees[b], r, p=np.inf, output_type="ndarray")
                 i, j = ids[m["i"]], bins[b][m["j"]]
                 if a == b:
@@ -207,31 +219,49 @@ def intersecting_faces(V, F) -> np.ndarray:
 
 
 def _box_candidates(lo, hi, F, faces, apart, others=None):
-    """Pairs (rows into ``faces``, other face) whose closed boxes ``lo``/``hi`` overlap, other
-    than a face with itself; with ``apart``, only other faces sharing no vertex; with ``others``,
-    only those faces. Both sides are grouped by box size, as in ``candidate_chunks``, so that a
-    few big faces do not widen every search."""
+    """Yield pairs (rows into ``faces``, other face) whose closed boxes ``lo``/``hi`` overlap,
+    other than a face with itself; with ``apart``, only other faces sharing no vertex; with
+    ``others``, only those faces. Both sides are grouped by box size, as in
+    ``candidate_chunks``, so that a few big faces do not widen every search; the pairs come in
+    pieces of about _BROAD_CAP at most (crowded sheets, seen in the frames of a coarse mesh,
+    put hundreds of faces in every box)."""
     centre, half = (lo + hi) / 2, ((hi - lo) / 2).max(axis=1)
     others = np.arange(len(F)) if others is None else np.asarray(others, dtype=np.int64)
     if len(others) == 0:
-        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        return
     every = [(others[b], cKDTree(centre[others[b]]), half[others[b]].max())
              for b in _size_bins(half[others])]
-    found_rows, found_others = [np.zeros(0, dtype=np.int64)], [np.zeros(0, dtype=np.int64)]
+    rng = np.random.default_rng(0)
+    found_rows, found_others, count = [], [], 0
     for rows in _size_bins(half[faces]):
         mine = faces[rows]
         tree = cKDTree(centre[mine])
         for near_faces, other_tree, other_half in every:
-            near = tree.sparse_distance_matrix(other_tree, half[mine].max() + other_half,
-                                               p=np.inf, output_type="ndarray")
-            i, j = near["i"], near_faces[near["j"]]
-            f = mine[i]
-            keep = (f != j) & _boxes_overlap(lo, hi, f, j)
-            if apart:
-                keep &= ~_corner_matches(F[f], F[j]).any(axis=(1, 2))
-            found_rows.append(rows[i[keep]])
-            found_others.append(j[keep])
-    return np.concatenate(found_rows), np.concatenate(found_others)
+            r = half[mine].max() + other_half
+            for part, sub in _parts(tree, np.arange(len(mine)), centre[mine], other_tree, r, rng):
+                near = sub.sparse_distance_matrix(other_tree, r, p=np.inf, output_type="ndarray")
+                i, j = part[near["i"]], near_faces[near["j"]]
+                f = mine[i]
+                keep = (f != j) & _boxes_overlap(lo, hi, f, j)
+                if apart:
+                    keep &= ~_shares_corner(F, f, j)
+                found_rows.append(rows[i[keep]])
+                found_others.append(j[keep])
+                count += int(keep.sum())
+                if count >= _BROAD_CAP:
+                    yield np.concatenate(found_rows), np.concatenate(found_others)
+                    found_rows, found_others, count = [], [], 0
+    if found_rows:
+        yield np.concatenate(found_rows), np.concatenate(found_others)
+
+
+def _shares_corner(F, i, j) -> np.ndarray:
+    """Whether faces ``i`` and ``j`` share a vertex, pair by pair (bounded temporaries)."""
+    out = np.empty(len(i), dtype=bool)
+    for s in range(0, len(i), 4 * _CHUNK):
+        out[s:s + 4 * _CHUNK] = _corner_matches(F[i[s:s + 4 * _CHUNK]],
+                                                F[j[s:s + 4 * _CHUNK]]).any(axis=(1, 2))
+    return out
 
 
 def _hits(V, F, faces, rows, others, hit) -> None:
@@ -272,8 +302,8 @@ def crossing_faces_in_frames(frames: Iterable[np.ndarray], F, faces: np.ndarray,
         boxes = [face_boxes(V, F) for V in batch]
         swept_lo = np.minimum.reduce([lo for lo, _ in boxes])
         swept_hi = np.maximum.reduce([hi for _, hi in boxes])
-        rows, near = _box_candidates(swept_lo, swept_hi, F, faces, apart, others)
-        for V, (lo, hi) in zip(batch, boxes):
-            keep = ~hit[rows] & _boxes_overlap(lo, hi, faces[rows], near)
-            _hits(V, F, faces, rows[keep], near[keep], hit)
+        for rows, near in _box_candidates(swept_lo, swept_hi, F, faces, apart, others):
+            for V, (lo, hi) in zip(batch, boxes):
+                keep = ~hit[rows] & _boxes_overlap(lo, hi, faces[rows], near)
+                _hits(V, F, faces, rows[keep], near[keep], hit)
     return hit

@@ -360,6 +360,36 @@ def test_chunked_broad_phase_finds_the_same_pairs(monkeypatch):
     assert len(whole) > 20 and np.isin(len(F) - 1, whole)
 
 
+def test_frame_tests_walk_a_crowded_frame_in_bounded_pieces(monkeypatch):
+    """In a coarse frame every face of a fine mesh sits on a few spots, so the box search finds
+    pairs by the hundred thousand: it hands them over in pieces of about _BROAD_CAP, the same
+    pairs in all, and the verdicts do not change."""
+    from foil_addon.core import intersect
+    V, F = icosphere(3)
+    rng = np.random.default_rng(1)
+    spots = np.array([[0, 0, 5], [0.1, 0, 5], [0, 0.1, 5]])
+    top = V[:, 2] > 0.3                          # the top drawn onto three spots far above
+    crumpled = V.copy()
+    crumpled[top] = spots[rng.integers(0, 3, top.sum())] + rng.normal(0, 1e-3, (top.sum(), 3))
+    faces = np.arange(0, len(F), 3)
+    lo, hi = intersect.face_boxes(crumpled, F)
+
+    def found(pieces):
+        return {(int(r), int(o)) for rows, others in pieces for r, o in zip(rows, others)}
+
+    whole = list(intersect._box_candidates(lo, hi, F, faces, True))
+    frames = [V, crumpled, V * 1.01]
+    verdicts = intersect.crossing_faces_in_frames(frames, F, faces, apart=True)
+    monkeypatch.setattr(intersect, "_BROAD_CAP", 5_000)
+    pieces = list(intersect._box_candidates(lo, hi, F, faces, True))
+    assert len(whole) == 1 and len(whole[0][0]) > 40_000
+    assert len(pieces) > 5 and max(len(rows) for rows, _ in pieces) <= 2 * 5_000
+    assert found(pieces) == found(whole)
+    assert verdicts.any() and not verdicts.all()
+    assert np.array_equal(intersect.crossing_faces_in_frames(frames, F, faces, apart=True),
+                          verdicts)
+
+
 def test_crossing_faces_in_frames_is_every_frame_tested_alone():
     """The windowed search (boxes swept over several frames) finds what testing each frame on
     its own finds: the faces that cross in at least one frame, and no others."""
