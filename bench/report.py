@@ -319,7 +319,10 @@ TIER_NOTES = {
                "4d only); the bunny with CGAL (alpha 4d), Open3D Poisson "
                "and the convex hull at 200,000 (the foil there, about 10 minutes, and its scaling "
                "series, about 7, run with `--all`). Each tier may start runs until its "
-               "cumulative budget has passed; a run not started in time is listed as 'not run'. "
+               "cumulative budget has passed; a run not started in time is listed as 'not run'. A run "
+               "is cut where the runs after it in its slot would lose the time they are expected "
+               "to take (twice the slot's median so far; an equal share before any has run; "
+               "`bench/clock.py`). "
                "`python bench/run.py --all` runs the complete matrix (every cloud x 2k/20k/200k x "
                "clean/noisy x every method) without a budget.",
     "quick": "The quick run (CI): the foil, CGAL alpha wrapping and the convex hull on 2,000-point "

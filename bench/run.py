@@ -39,6 +39,7 @@ import _paths  # noqa: E402,F401  (foil_addon.core without the Blender side)
 import numpy as np  # noqa: E402
 
 import cases as cases_mod  # noqa: E402  (bench/cases.py)
+from clock import Clock  # noqa: E402
 
 DEFAULT_VENV = os.path.join(ROOT, ".venv-bench")
 PACKAGES = ("numpy", "scipy", "matplotlib", "cgal", "open3d", "pymeshlab")
@@ -310,41 +311,6 @@ def resume_figures(args) -> int:
     return 0
 
 
-class Clock:
-    """Cumulative tier deadlines: a tier may start runs until the sum of its and the earlier tiers'
-    budgets has passed, so time a tier leaves unused passes on and an overrun never eats the run."""
-
-    def __init__(self, budgets: dict):
-        self.t0 = time.perf_counter()
-        self.deadline = {}
-        total = 0.0
-        for name, b in budgets.items():
-            total = None if (b is None or total is None) else total + b
-            self.deadline[name] = total
-        self.total = total
-
-    def elapsed(self) -> float:
-        return time.perf_counter() - self.t0
-
-    def can_start(self, tier: str) -> bool:
-        d = self.deadline.get(tier)
-        return d is None or self.elapsed() < d
-
-    def limit(self, timeout: float, tier: str | None = None, runs_left: int = 1) -> float:
-        """A run's time limit: its nominal ``timeout``, cut so that the ``runs_left - 1`` runs after
-        it in the same slot keep a fair share of the slot's time (one stuck run cannot take it all),
-        and so that it ends by the end of the last slot. Never below 10 s."""
-        if self.total is None:
-            return timeout
-        t = min(timeout, self.total - self.elapsed())
-        d = self.deadline.get(tier) if tier else None
-        if d is not None and runs_left > 1:
-            left = d - self.elapsed()
-            share = min(timeout / 4, left / runs_left)
-            t = min(t, max(left - (runs_left - 1) * share, share))
-        return max(10.0, t)
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description="Foil benchmark: every method on the same clouds.")
     mode_group = ap.add_mutually_exclusive_group()
@@ -452,9 +418,11 @@ def main(argv=None) -> int:
                 continue
             prefix = os.path.join(out, "runs", f"{case.key}--{method}")
             limit = cases_mod.timeout(case.n, mode)
+            started = clock.elapsed()
             rec = run_worker(python, method, path, prefix, clock.limit(limit, case.tier, runs_left),
                              metrics=False,
                              threads=args.threads, nominal_timeout=limit)
+            clock.took(case.tier, clock.elapsed() - started)
             rec.update(base)
             rows.append(rec)
             if rec.get("status") == "ok":
