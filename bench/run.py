@@ -40,6 +40,7 @@ import numpy as np  # noqa: E402
 
 import cases as cases_mod  # noqa: E402  (bench/cases.py)
 from clock import Clock  # noqa: E402
+from measuring import MetricsServers  # noqa: E402
 
 DEFAULT_VENV = os.path.join(ROOT, ".venv-bench")
 PACKAGES = ("numpy", "scipy", "matplotlib", "cgal", "open3d", "pymeshlab")
@@ -168,29 +169,6 @@ def run_worker(python, method, cloud_path, out_prefix, timeout, target_vertices=
     return rec
 
 
-def run_metrics(python, method, cloud_path, out_prefix, timeout) -> dict:
-    """Measure a saved mesh in its own process; returns the metrics record (status in 'metrics_status')."""
-    cmd = [python, os.path.join(HERE, "worker.py"), "--method", method, "--cloud", cloud_path,
-           "--out", out_prefix, "--metrics-only"]
-    path = out_prefix + ".metrics.json"
-    if os.path.exists(path):
-        os.unlink(path)
-    t0 = time.perf_counter()
-    proc, timed_out = _run_logged(cmd, out_prefix + ".metrics.log", thread_env(1), timeout)
-    rec = {}
-    if os.path.exists(path):
-        with open(path) as fh:
-            rec = json.load(fh)
-    rec["metrics_process_s"] = time.perf_counter() - t0
-    if timed_out:
-        rec["metrics_status"] = f"timeout: figures unfinished after {timeout:.0f} s"
-    elif rec.get("metrics_status") != "ok" and not str(rec.get("metrics_status", "")).startswith("failed"):
-        rec["metrics_status"] = f"crashed during the figures (exit {proc.returncode})"
-    rec.pop("metrics_traceback", None)
-    rec.pop("pid", None)
-    return rec
-
-
 # -- machine and versions -------------------------------------------------------------------------------
 
 def machine_info(peer_python) -> dict:
@@ -289,13 +267,14 @@ def resume_figures(args) -> int:
         cloud = os.path.join(out, "clouds", f"{r['case']}.npz")
         if not (os.path.exists(prefix + ".mesh.npz") and os.path.exists(cloud)):
             return r, {"metrics_status": r.get("metrics_status")}
-        m = run_metrics(python, r["method"], cloud, prefix, cases_mod.timeout(r.get("n"), "all") * 2)
+        m = servers.measure(cloud, prefix, cases_mod.timeout(r.get("n"), "all") * 2)
         m["metrics_note"] = "figures measured afterwards by --resume-figures"
         return r, m
 
     from concurrent.futures import ThreadPoolExecutor
 
-    with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+    with MetricsServers(python, thread_env(1), os.path.join(out, "runs")) as servers, \
+            ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         for r, m in pool.map(one, todo):
             r.update(m)
             log(f"  {r['case']:28s} {r['method']:14s} figures: {r.get('metrics_status')}")
@@ -475,14 +454,15 @@ def main(argv=None) -> int:
         if left is not None and left <= 0:
             return rec, {"metrics_status": f"not measured: the figures' budget of {metrics_budget:.0f} s "
                                            "was used up"}
-        return rec, run_metrics(python, method, path, prefix,
-                                limit if left is None else min(limit, max(left, 10)))
+        return rec, servers.measure(path, prefix,
+                                    limit if left is None else min(limit, max(left, 10)))
 
     from concurrent.futures import ThreadPoolExecutor
 
     # Largest clouds first: their figures are the costliest and the budget must not starve them.
     to_measure.sort(key=lambda item: -(item[0].get("n") or 0))
-    with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+    with MetricsServers(python, thread_env(1), os.path.join(out, "runs")) as servers, \
+            ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         for rec, mrec in pool.map(measure, to_measure):
             rec.update(mrec)
             st = rec.get("metrics_status")

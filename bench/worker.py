@@ -2,15 +2,16 @@
 
     python bench/worker.py --method cgal_wrap_4x --cloud OUT/clouds/sphere-2000-clean.npz \
         --out OUT/runs/sphere-2000-clean--cgal_wrap_4x [--target-vertices N] [--no-metrics]
-    python bench/worker.py --method cgal_wrap_4x --cloud ... --out ... --metrics-only
+    python bench/worker.py --metrics-server     (requests on stdin: bench/measuring.py)
 
 Writes ``<out>.json`` (status, timings, memory, then metrics unless --no-metrics) and
-``<out>.mesh.npz`` (the mesh); ``--metrics-only`` measures a saved mesh into ``<out>.metrics.json``.
-bench/run.py times every method first, one at a time, then measures all the meshes (two at a time:
-the measurements are not timed). The JSON is rewritten after each phase, so a process killed midway
-leaves what it had. Peak memory is this process's VmHWM read right after the method returns
-(before any metric runs), next to the resident size just before the method started (after the
-library was imported and the cloud loaded), so the increase is the method's own.
+``<out>.mesh.npz`` (the mesh); ``--metrics-server`` measures saved meshes into
+``<out>.metrics.json``, one after the other. bench/run.py times every method first, one at a
+time, then measures all the meshes (two at a time: the measurements are not timed). The JSON is
+rewritten after each phase, so a process killed midway leaves what it had. Peak memory is this
+process's VmHWM read right after the method returns (before any metric runs), next to the
+resident size just before the method started (after the library was imported and the cloud
+loaded), so the increase is the method's own.
 """
 
 from __future__ import annotations
@@ -119,28 +120,45 @@ def measure_into(rec: Record, cloud, V, F) -> None:
                    metrics_traceback=traceback.format_exc()[-2000:])
 
 
-def metrics_only(args) -> int:
-    """--metrics-only: measure the mesh a previous run saved (<out>.mesh.npz) into <out>.metrics.json."""
-    cloud = np.load(args.cloud)
-    mesh = np.load(args.out + ".mesh.npz")
-    rec = Record(args.out + ".metrics.json", pid=os.getpid())
-    measure_into(rec, cloud, mesh["vertices"], mesh["faces"])
+def metrics_server() -> int:
+    """--metrics-server: measure saved meshes one after the other, as bench/run.py asks for them.
+
+    Each request is a line of JSON on stdin, ``{"cloud": ..., "out": ...}``: the mesh
+    ``<out>.mesh.npz`` of that cloud. The answer is a line ``done`` on the original stdout, once
+    ``<out>.metrics.json`` holds the figures (or why they failed). Everything else written to
+    stdout (by this process or its libraries) goes to stderr, so it cannot be mistaken for an
+    answer. Ends at end of input."""
+    answers = os.fdopen(os.dup(1), "w")
+    os.dup2(2, 1)
+    sys.stdout = sys.stderr
+    for line in sys.stdin:
+        request = json.loads(line)
+        rec = Record(request["out"] + ".metrics.json", pid=os.getpid())
+        try:
+            cloud = np.load(request["cloud"])
+            mesh = np.load(request["out"] + ".mesh.npz")
+        except Exception as exc:  # noqa: BLE001 - the answer says why
+            rec.update(metrics_status="failed: " + short_reason(exc))
+        else:
+            measure_into(rec, cloud, mesh["vertices"], mesh["faces"])
+        answers.write("done\n")
+        answers.flush()
     return 0
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--metrics-server", action="store_true",
+                    help="measure saved meshes as requested on stdin (bench/measuring.py)")
+    if ap.parse_known_args(argv)[0].metrics_server:
+        return metrics_server()
     ap.add_argument("--method", required=True)
     ap.add_argument("--cloud", required=True)
     ap.add_argument("--out", required=True, help="output prefix: writes <out>.json and <out>.mesh.npz")
     ap.add_argument("--target-vertices", type=int, default=None)
     ap.add_argument("--threads", type=int, default=1, help="threads the method may use")
     ap.add_argument("--no-metrics", action="store_true", help="run the method only")
-    ap.add_argument("--metrics-only", action="store_true",
-                    help="measure the mesh saved by an earlier run (writes <out>.metrics.json)")
     args = ap.parse_args(argv)
-    if args.metrics_only:
-        return metrics_only(args)
 
     rec = Record(args.out + ".json", method=args.method, cloud=os.path.basename(args.cloud),
                  status="starting", python=sys.executable, pid=os.getpid())
