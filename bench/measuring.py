@@ -1,6 +1,6 @@
 """The figures of the saved meshes, measured by long-lived worker processes (untimed phase).
 
-A process start and an import of foil_addon.core cost about 0.7 s, most of what a 2,000-point
+A process start and an import of foil_addon.core cost about 0.7 s, about half of what a 2,000-point
 mesh's figures take, so each thread of bench/run.py keeps one ``worker.py --metrics-server``
 process and sends it mesh after mesh. A mesh not measured within its limit kills that process,
 as a process of its own would be killed, and the next mesh starts a new one.
@@ -68,12 +68,8 @@ class MetricsServers:
         except OSError:                  # it had ended before the request
             line = b""
         elapsed = time.perf_counter() - t0
-        if line is None:
-            os.killpg(proc.pid, signal.SIGKILL)
         if line is None or line == b"":
-            proc.wait()
-            proc.stdin.close()
-            proc.stdout.close()
+            _end(proc, kill=line is None)
         rec = {}
         if os.path.exists(path):
             with open(path) as fh:
@@ -91,10 +87,24 @@ class MetricsServers:
     def close(self) -> None:
         """End every process: end of input, then a kill for any that does not stop."""
         for proc in self._started:
-            if proc.poll() is None:
-                try:
-                    proc.stdin.close()
-                    proc.wait(timeout=30)
-                except (OSError, subprocess.TimeoutExpired):
-                    os.killpg(proc.pid, signal.SIGKILL)
-                    proc.wait()
+            try:
+                proc.stdin.close()
+                proc.wait(timeout=30)
+            except (OSError, subprocess.TimeoutExpired):
+                pass
+            _end(proc, kill=proc.poll() is None)
+
+
+def _end(proc: subprocess.Popen, kill: bool) -> None:
+    """Wait for ``proc`` (killed first with ``kill``) and close its pipes."""
+    if kill:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    proc.wait()
+    for pipe in (proc.stdin, proc.stdout):
+        try:
+            pipe.close()
+        except OSError:          # unflushed input to a process that has gone
+            pass
