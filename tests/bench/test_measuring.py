@@ -14,9 +14,12 @@ if BENCH not in sys.path:
 
 import metrics  # noqa: E402
 from measuring import MetricsServers  # noqa: E402
-from run import thread_env  # noqa: E402
 
 from foil_addon.core.testshapes import icosphere  # noqa: E402
+
+# Not bench/run.py's thread_env: importing run.py registers a bare foil_addon package (_paths),
+# and the Blender tests in the same session would get it instead of the add-on.
+ONE_THREAD = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
 
 
 def _saved(tmp_path, name, V, F, points):
@@ -29,7 +32,7 @@ def _saved(tmp_path, name, V, F, points):
 
 
 def test_meshes_in_a_row_share_one_process_and_get_their_own_figures(tmp_path):
-    servers = MetricsServers(sys.executable, thread_env(1), str(tmp_path))
+    servers = MetricsServers(sys.executable, ONE_THREAD, str(tmp_path))
     with servers:
         got = []
         for k, radius in enumerate((1.0, 2.0)):
@@ -51,7 +54,7 @@ def test_a_mesh_over_its_limit_is_cut_and_the_next_one_gets_a_new_process(tmp_pa
     V, F = icosphere(6)                              # 40,962 vertices: seconds of figures
     big = _saved(tmp_path, "big", V, F, V)
     small = _saved(tmp_path, "small", *icosphere(1), icosphere(1)[0])
-    with MetricsServers(sys.executable, thread_env(1), str(tmp_path)) as servers:
+    with MetricsServers(sys.executable, ONE_THREAD, str(tmp_path)) as servers:
         cut = servers.measure(*big, 0.5)
         after = servers.measure(*small, 120)
         assert len(servers._started) == 2 and servers._started[0].poll() is not None
@@ -63,7 +66,7 @@ def test_an_unreadable_mesh_fails_with_its_reason_and_the_process_goes_on(tmp_pa
     cloud, prefix = _saved(tmp_path, "good", *icosphere(1), icosphere(1)[0])
     with open(str(tmp_path / "bad.mesh.npz"), "w") as fh:
         fh.write("not a mesh")
-    with MetricsServers(sys.executable, thread_env(1), str(tmp_path)) as servers:
+    with MetricsServers(sys.executable, ONE_THREAD, str(tmp_path)) as servers:
         bad = servers.measure(cloud, str(tmp_path / "bad"), 120)
         good = servers.measure(cloud, prefix, 120)
         assert len(servers._started) == 1
