@@ -313,8 +313,9 @@ def summary_table(results) -> str:
 
 
 TIER_NOTES = {
-    "default": "The default run is budgeted to finish in under 20 minutes on this 2-core machine "
-               "(`TIERS` in bench/cases.py): every cloud and every method at 2,000 points; fewer clouds "
+    "default": "The default run's budgets (`TIERS` in bench/cases.py) aim at 20 minutes on this "
+               "2-core machine, but since the finer default foil of 5c7203e runs have taken 22.5 to "
+               "25 minutes (the reading gives each run's wall time): every cloud and every method at 2,000 points; fewer clouds "
                "and one method per family at 20,000 (spot and Suzanne there with the foil and CGAL "
                "4d only); the bunny with CGAL (alpha 4d), Open3D Poisson "
                "and the convex hull at 200,000 (the foil there, about 10 minutes, and its scaling "
