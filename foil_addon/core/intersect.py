@@ -59,12 +59,12 @@ def _overlapping(pairs, lo, hi):
     return pairs[_boxes_overlap(lo, hi, pairs[:, 0], pairs[:, 1])]
 
 
-def _parts(tree: cKDTree, ids: np.ndarray, centre: np.ndarray, other: cKDTree, r: float,
+def _parts(tree: cKDTree, ids: np.ndarray, other: cKDTree, r: float,
            rng: np.random.Generator) -> list[tuple[np.ndarray, cKDTree]]:
-    """``ids`` (whose ``centre``s ``tree`` holds) in spatially compact parts, each with its own
-    tree, so that no part is expected to find more than half of _BROAD_CAP pairs within ``r``
-    (sup norm) in ``other``: one crowded region must not hold millions of pairs in memory at
-    once. The count is estimated from up to _PROBES random probes."""
+    """``ids`` (whose box centres ``tree`` holds, in order) in spatially compact parts, each
+    with its own tree, so that no part is expected to find more than half of _BROAD_CAP pairs
+    within ``r`` (sup norm) in ``other``: one crowded region must not hold millions of pairs in
+    memory at once. The count is estimated from up to _PROBES random probes."""
     if len(ids) * other.n <= _BROAD_CAP // 2:
         return [(ids, tree)]
     probe = rng.choice(len(ids), min(len(ids), _PROBES), replace=False)
@@ -72,7 +72,7 @@ def _parts(tree: cKDTree, ids: np.ndarray, centre: np.ndarray, other: cKDTree, r
     pieces = min(int(np.ceil(2.0 * near.mean() * len(ids) / _BROAD_CAP)), len(ids))
     if pieces <= 1:
         return [(ids, tree)]
-    return [(ids[part], cKDTree(centre[ids[part]]))
+    return [(ids[part], cKDTree(tree.data[part]))
             for part in np.array_split(tree.indices, pieces)]
 
 
@@ -94,7 +94,7 @@ def candidate_chunks(V: np.ndarray, F: np.ndarray, faces: np.ndarray | None = No
     for a in range(len(bins)):
         for b in range(a, len(bins)):
             r = radius[a] + radius[b]
-            parts = _parts(trees[a], bins[a], centre, trees[b], r, rng)
+            parts = _parts(trees[a], bins[a], trees[b], r, rng)
             if len(parts) == 1 and a == b:
                 yield _overlapping(bins[a][trees[a].query_pairs(r, p=np.inf,
                                                                 output_type="ndarray")], lo, hi)
@@ -238,7 +238,7 @@ def _box_candidates(lo, hi, F, faces, apart, others=None):
         tree = cKDTree(centre[mine])
         for near_faces, other_tree, other_half in every:
             r = half[mine].max() + other_half
-            for part, sub in _parts(tree, np.arange(len(mine)), centre[mine], other_tree, r, rng):
+            for part, sub in _parts(tree, np.arange(len(mine)), other_tree, r, rng):
                 near = sub.sparse_distance_matrix(other_tree, r, p=np.inf, output_type="ndarray")
                 i, j = part[near["i"]], near_faces[near["j"]]
                 f = mine[i]
