@@ -67,17 +67,25 @@ def collapse_fin_edges(x: np.ndarray, topo: Topology, fin: np.ndarray, fixed: np
     cand = cand[link_condition(topo.adjacency, p[cand], q[cand])]
     cand = cand[_shapes_hold(x, topo, quads.take(cand))]
     chosen = quads.take(_independent(cand, p, q, row_table(topo.adjacency, np.arange(n)), n))
+    restored = None       # at first every face is looked at; then only those put back
     while len(chosen.p):
         out, owner, source = _apply(topo.faces, n, chosen)
         changed = np.flatnonzero(owner >= 0)
-        hit = crossing_faces(out.merge @ x, out.faces, changed)
+        if restored is not None:
+            restored = np.flatnonzero(np.isin(out.faces, np.searchsorted(out.kept, restored))
+                                      .any(axis=1))
+        hit = crossing_faces(out.merge @ x, out.faces, changed, others=restored)
         if history is not None:
-            hit |= _fails_in_frames(history, out, source, changed, crowded[out.kept])
+            hit |= _fails_in_frames(history, out, source, changed, crowded[out.kept], restored)
         if not hit.any():
             return out
         bad = np.zeros(len(chosen.p), dtype=bool)
         bad[owner[changed[hit]]] = True
-        chosen = chosen.take(np.flatnonzero(~bad))     # the others are judged again without them
+        # The others are judged again without them. Their own faces are as before, and so is
+        # every face but those around the collapses taken back, which return as they were: only
+        # the pairs with those can have changed, and they alone are tested.
+        restored = np.concatenate([chosen.p[bad], chosen.q[bad]])
+        chosen = chosen.take(np.flatnonzero(~bad))
     return None
 
 
@@ -154,17 +162,22 @@ def _apply(faces: np.ndarray, n: int, chosen: Quads) -> tuple[Collapse, np.ndarr
 
 
 def _fails_in_frames(history: History, out: Collapse, source: np.ndarray, changed: np.ndarray,
-                     crowded: np.ndarray) -> np.ndarray:
+                     crowded: np.ndarray, restored: np.ndarray | None = None) -> np.ndarray:
     """(len(changed),) whether each changed face, in some recorded frame, turns 90 degrees or
     more from the face it replaces, or crosses a face that has a ``crowded`` corner and shares
-    no corner with it."""
+    no corner with it. With ``restored``, faces that passed all of it before, judged again
+    against those faces only (their turns are as before)."""
     among = np.flatnonzero(crowded[out.faces].any(axis=1))
+    hit = np.zeros(len(changed), dtype=bool)
+    if restored is not None:
+        among = np.intersect1d(among, restored)
+        if len(among) == 0:
+            return hit
     ids, local, mine, others = zone_mesh(out.faces, changed, among)
     cols = np.union1d(out.merge[ids].indices, source[changed].ravel())
     rows = out.merge[ids][:, cols]                              # zone vertices from ``cols``
     before = np.searchsorted(cols, source[changed])
-    hit = np.zeros(len(changed), dtype=bool)
-    for frame in history(cols):
+    for frame in history(cols) if restored is None else ():
         turned = np.einsum("ij,ij->i", face_normals_areas(rows @ frame, local[mine])[0],
                            face_normals_areas(frame, before)[0])
         hit |= turned <= 0.0

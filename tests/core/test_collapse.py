@@ -127,6 +127,32 @@ def test_a_collapse_that_would_cross_another_sheet_in_a_recorded_frame_is_refuse
     assert run(V, F, fin, history=frames, crowded=crowded) is None
 
 
+@pytest.mark.parametrize("seed", [2, 3])
+def test_a_round_after_take_backs_tests_only_the_faces_they_restore(seed, monkeypatch):
+    """Collapses judged again once others were taken back get the verdicts a full test gives:
+    their own faces and all the others are as before, so only the pairs with the restored
+    faces are tested. A jittered frame takes some back, and some then fail only against the
+    faces those restore (three rounds or more)."""
+    V, F = pillow()
+    jitter = V + np.random.default_rng(seed).normal(scale=0.05, size=V.shape)
+    frames = lambda ids: iter([V[ids], jitter[ids]])
+    crowded = np.ones(len(V), dtype=bool)
+    quick = run(V, F, history=frames, crowded=crowded)
+    fails, crossing, rounds = collapse._fails_in_frames, collapse.crossing_faces, []
+
+    def everything(history, out, source, changed, crowded, restored=None):
+        rounds.append(restored is not None)
+        return fails(history, out, source, changed, crowded)
+
+    monkeypatch.setattr(collapse, "_fails_in_frames", everything)
+    monkeypatch.setattr(collapse, "crossing_faces", lambda V, F, faces, others=None:
+                        crossing(V, F, faces))
+    full = run(V, F, history=frames, crowded=crowded)
+    assert len(rounds) >= 3 and quick is not None
+    assert np.array_equal(quick.faces, full.faces) and np.array_equal(quick.kept, full.kept)
+    assert (quick.merge != full.merge).nnz == 0
+
+
 @pytest.fixture(scope="module")
 def torus_with_a_web():
     """A 2k torus: a genus-0 foil spans its hole with two sheets back to back, and collapses
