@@ -514,9 +514,7 @@ def benchmarks_md(results, figure_rel) -> str:
         "## How it is measured",
         "",
         "- Each method runs in its own worker process (`bench/worker.py`), one at a time, the figures "
-        "of all meshes afterwards (untimed). The next run's process starts, imports its library and "
-        "loads its cloud while the current run is timed, then waits (`bench/launch.py`): no two "
-        "methods ever run at once. **Time** is the library call "
+        "of all meshes afterwards (untimed). **Time** is the library call "
         "itself (normal estimation included where the method needs normals; conversion to and from the "
         "library's own types excluded and saved as `convert_s` in results.csv); **peak MiB** is the "
         "worker's VmHWM just after the method returned (it includes the Python interpreter, the "

@@ -40,7 +40,6 @@ import numpy as np  # noqa: E402
 
 import cases as cases_mod  # noqa: E402  (bench/cases.py)
 from clock import Clock  # noqa: E402
-from launch import Launch, thread_env  # noqa: E402
 from measuring import MetricsServers  # noqa: E402
 
 DEFAULT_VENV = os.path.join(ROOT, ".venv-bench")
@@ -95,24 +94,45 @@ def make_cloud(spec, n, noise, seed):
 
 # -- one method on one cloud ----------------------------------------------------------------------------
 
-def start_worker(python, method, cloud_path, out_prefix, target_vertices=None, metrics=True,
-                 threads=1) -> Launch:
-    """A worker for one method on one cloud, started now and waiting for its go (bench/launch.py)."""
+def thread_env(threads: int) -> dict:
+    """Environment that holds OpenMP, OpenBLAS and MKL to ``threads`` threads."""
+    n = str(threads)
+    return dict(os.environ, PYTHONUNBUFFERED="1", OMP_NUM_THREADS=n, OPENBLAS_NUM_THREADS=n,
+                MKL_NUM_THREADS=n, NUMEXPR_NUM_THREADS=n)
+
+
+def _run_logged(cmd, log_path, env, timeout):
+    """Run ``cmd`` in its own session, output to ``log_path``; kill its group on timeout.
+
+    Returns the finished process and whether it timed out.
+    """
+    with open(log_path, "wb") as logf:
+        proc = subprocess.Popen(cmd, stdout=logf, stderr=subprocess.STDOUT, env=env,
+                                start_new_session=True, cwd=ROOT)
+        try:
+            proc.wait(timeout=timeout)
+            return proc, False
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+            return proc, True
+
+
+def run_worker(python, method, cloud_path, out_prefix, timeout, target_vertices=None,
+               metrics=True, threads=1, nominal_timeout=None) -> dict:
     cmd = [python, os.path.join(HERE, "worker.py"), "--method", method, "--cloud", cloud_path,
            "--out", out_prefix, "--threads", str(threads)]
     if target_vertices:
         cmd += ["--target-vertices", str(target_vertices)]
     if not metrics:
         cmd.append("--no-metrics")
-    if os.path.exists(out_prefix + ".json"):
-        os.unlink(out_prefix + ".json")
-    return Launch(cmd, out_prefix + ".log", thread_env(threads))
-
-
-def run_worker(launch: Launch, method, out_prefix, timeout, nominal_timeout=None) -> dict:
-    """Run a started worker to its end within ``timeout`` seconds; its record, with why it failed."""
-    proc, timed_out, elapsed = launch.go(timeout)
     json_path = out_prefix + ".json"
+    if os.path.exists(json_path):
+        os.unlink(json_path)
+    env = thread_env(threads)
+    t0 = time.perf_counter()
+    proc, timed_out = _run_logged(cmd, out_prefix + ".log", env, timeout)
+    elapsed = time.perf_counter() - t0
     rec = {}
     if os.path.exists(json_path):
         with open(json_path) as fh:
@@ -352,9 +372,13 @@ def main(argv=None) -> int:
     def not_run(tier):
         return f"not run: the time budget of slot '{tier}' was used up (bench/cases.py)"
 
-    # Every run in order (clouds made first, untimed): the next run's worker starts while the
-    # current one is timed (bench/launch.py).
-    plan = []
+    # Runs still to come in each budget slot (for the fair-share time limits).
+    slot_runs: dict = {}
+    for case in all_cases:
+        n_m = sum(1 for m in case.methods if selected_methods is None or m in selected_methods)
+        slot_runs[case.tier] = slot_runs.get(case.tier, 0) + n_m
+
+    # Phase 1: every method on every cloud, one at a time (timed).
     for case in all_cases:
         path, info = cloud_file(case.cloud, case.n, case.noise)
         base = {"case": case.key, "cloud": case.cloud.name, "n": info.get("n", case.n),
@@ -363,44 +387,28 @@ def main(argv=None) -> int:
             if not any(s["case"] == case.key for s in skipped):
                 skipped.append({**base, "reason": info["error"]})
             continue
-        plan += [(case, method, path, base, os.path.join(out, "runs", f"{case.key}--{method}"))
-                 for method in case.methods
-                 if selected_methods is None or method in selected_methods]
-    # Runs still to come in each budget slot (for the fair-share time limits).
-    slot_runs: dict = {}
-    for case, *_ in plan:
-        slot_runs[case.tier] = slot_runs.get(case.tier, 0) + 1
-
-    def start(i):
-        _, method, path, _, prefix = plan[i]
-        return start_worker(python, method, path, prefix, metrics=False, threads=args.threads)
-
-    # Phase 1: every method on every cloud, one at a time (timed).
-    ahead = None    # the next run's worker, started during this run
-    for i, (case, method, path, base, prefix) in enumerate(plan):
-        launch, ahead = ahead, None
-        runs_left = slot_runs[case.tier]
-        slot_runs[case.tier] = runs_left - 1
-        if not clock.can_start(case.tier):
-            if launch is not None:
-                launch.cancel()
-            rows.append({**base, "method": method, "status": "not run", "reason": not_run(case.tier)})
-            continue
-        launch = launch or start(i)
-        if i + 1 < len(plan):
-            ahead = start(i + 1)
-        limit = cases_mod.timeout(case.n, mode)
-        started = clock.elapsed()
-        rec = run_worker(launch, method, prefix, clock.limit(limit, case.tier, runs_left),
-                         nominal_timeout=limit)
-        clock.took(case.tier, clock.elapsed() - started)
-        rec.update(base)
-        rows.append(rec)
-        if rec.get("status") == "ok":
-            to_measure.append((rec, method, path, prefix, limit))
-        what = (f"{rec.get('time_s', 0):8.2f} s  {rec.get('faces', '-')} faces"
-                if rec.get("status") == "ok" else rec.get("reason", "?"))
-        log(f"  {case.key:28s} {method:14s} {what}")
+        for method in case.methods:
+            if selected_methods is not None and method not in selected_methods:
+                continue
+            runs_left = slot_runs.get(case.tier, 1)
+            slot_runs[case.tier] = runs_left - 1
+            if not clock.can_start(case.tier):
+                rows.append({**base, "method": method, "status": "not run", "reason": not_run(case.tier)})
+                continue
+            prefix = os.path.join(out, "runs", f"{case.key}--{method}")
+            limit = cases_mod.timeout(case.n, mode)
+            started = clock.elapsed()
+            rec = run_worker(python, method, path, prefix, clock.limit(limit, case.tier, runs_left),
+                             metrics=False,
+                             threads=args.threads, nominal_timeout=limit)
+            clock.took(case.tier, clock.elapsed() - started)
+            rec.update(base)
+            rows.append(rec)
+            if rec.get("status") == "ok":
+                to_measure.append((rec, method, path, prefix, limit))
+            what = (f"{rec.get('time_s', 0):8.2f} s  {rec.get('faces', '-')} faces"
+                    if rec.get("status") == "ok" else rec.get("reason", "?"))
+            log(f"  {case.key:28s} {method:14s} {what}")
 
     # The foil's scaling series (timed, no figures).
     scaling_rows: list[dict] = []
@@ -425,10 +433,9 @@ def main(argv=None) -> int:
                 continue
             prefix = os.path.join(out, "runs", f"scaling-{target}--foil")
             limit = cases_mod.QUICK["timeout"] if mode == "quick" else cases_mod.SCALING_TIMEOUT
-            launch = start_worker(python, "foil", path, prefix, target_vertices=target,
-                                  metrics=False, threads=args.threads)
-            rec = run_worker(launch, "foil", prefix,
-                             clock.limit(limit, "scaling", len(sc["targets"]) - i), nominal_timeout=limit)
+            rec = run_worker(python, "foil", path, prefix,
+                             clock.limit(limit, "scaling", len(sc["targets"]) - i), target_vertices=target,
+                             metrics=False, threads=args.threads, nominal_timeout=limit)
             rec.update(base)
             scaling_rows.append(rec)
             log(f"  scaling target {target:7d}: "

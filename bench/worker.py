@@ -2,7 +2,6 @@
 
     python bench/worker.py --method cgal_wrap_4x --cloud OUT/clouds/sphere-2000-clean.npz \
         --out OUT/runs/sphere-2000-clean--cgal_wrap_4x [--target-vertices N] [--no-metrics]
-    python bench/worker.py ... --wait-for-go    (imports, loads, then waits: bench/launch.py)
     python bench/worker.py --metrics-server     (requests on stdin: bench/measuring.py)
 
 Writes ``<out>.json`` (status, timings, memory, then metrics unless --no-metrics) and
@@ -159,9 +158,6 @@ def main(argv=None) -> int:
     ap.add_argument("--target-vertices", type=int, default=None)
     ap.add_argument("--threads", type=int, default=1, help="threads the method may use")
     ap.add_argument("--no-metrics", action="store_true", help="run the method only")
-    ap.add_argument("--wait-for-go", action="store_true",
-                    help="once imported and loaded, wait for a line 'go' on stdin before the method "
-                         "(bench/launch.py); end of input instead: exit without running it")
     args = ap.parse_args(argv)
 
     rec = Record(args.out + ".json", method=args.method, cloud=os.path.basename(args.cloud),
@@ -190,11 +186,6 @@ def main(argv=None) -> int:
     import_s = time.perf_counter() - t0
     rss_before = proc_status_kib("VmRSS")
     hwm_before = peak_kib()
-    if args.wait_for_go:
-        rec.update(status="ready", import_s=import_s, rss_before_kib=rss_before)
-        if sys.stdin.readline().strip() != "go":
-            rec.update(status="cancelled")
-            return 0
     rec.update(status="running", import_s=import_s, rss_before_kib=rss_before)
 
     # Phase 2: the method.
