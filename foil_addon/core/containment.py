@@ -253,7 +253,7 @@ def wide_fans(topo: Topology, around: np.ndarray, face_edges: np.ndarray,
 
 
 def signed_depths(x, topo, around, face_edges, edge_faces, points, nearest,
-                  candidates=None) -> Depths:
+                  candidates=None, frames=None) -> Depths:
     """Signed distances of ``points`` to the foil, and the face each is closest to.
 
     ``nearest`` is each point's nearest foil vertex: the faces around it (``candidates``, by
@@ -261,9 +261,10 @@ def signed_depths(x, topo, around, face_edges, edge_faces, points, nearest,
     the closest feature found is on the far rim of those faces (a corner or edge away from the
     vertex), a face beyond it may be closer, and the sign could be wrong: the search moves on to
     the faces around that feature's corner nearest to the point (WALK_STEPS times at most).
-    ``face_edges`` and ``edge_faces`` are ``mesh.face_edge_index`` and ``mesh.edge_face_pairs``.
+    ``face_edges`` and ``edge_faces`` are ``mesh.face_edge_index`` and ``mesh.edge_face_pairs``;
+    ``frames``: ``FaceFrames(x, topo.faces)``, if the caller has it.
     """
-    frames = FaceFrames(x, topo.faces)
+    frames = FaceFrames(x, topo.faces) if frames is None else frames
     candidates = around if candidates is None else candidates
     closest, feat, f = _closest_around(frames, candidates, points, nearest)
     at = np.array(nearest, dtype=np.int64, copy=True)
@@ -383,8 +384,9 @@ class Containment:
         if not narrow.any():
             return signed_depths(x, *self.level, points, starts)
         depth, face = np.empty(len(points)), np.empty(len(points), dtype=np.int64)
+        frames = FaceFrames(x, self.level[0].faces)      # one for both searches
         for rows, candidates in ((~narrow, None), (narrow, self.candidates)):
-            found = signed_depths(x, *self.level, points[rows], starts[rows], candidates)
+            found = signed_depths(x, *self.level, points[rows], starts[rows], candidates, frames)
             depth[rows], face[rows] = found
         return Depths(depth, face)
 
