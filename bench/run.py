@@ -378,7 +378,11 @@ def main(argv=None) -> int:
         n_m = sum(1 for m in case.methods if selected_methods is None or m in selected_methods)
         slot_runs[case.tier] = slot_runs.get(case.tier, 0) + n_m
 
-    # Phase 1: every method on every cloud, one at a time (timed).
+    # Phase 1: every method on every cloud, one at a time (timed). A run's worker starts only once
+    # the one before has ended: starting it during that run, to hide its import (process starts
+    # and imports are about 110 s of the default run), made the peers' 2k runs up to a fifth
+    # slower (Open3D's Poisson, same hour, alternating: 5.3 and 5.0 s against 4.3 and 4.3 s on six
+    # clouds; 0719d19, reverted).
     for case in all_cases:
         path, info = cloud_file(case.cloud, case.n, case.noise)
         base = {"case": case.key, "cloud": case.cloud.name, "n": info.get("n", case.n),
