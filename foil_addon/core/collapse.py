@@ -177,10 +177,17 @@ def _fails_in_frames(history: History, out: Collapse, source: np.ndarray, change
     cols = np.union1d(out.merge[ids].indices, source[changed].ravel())
     rows = out.merge[ids][:, cols]                              # zone vertices from ``cols``
     before = np.searchsorted(cols, source[changed])
-    for frame in history(cols) if restored is None else ():
-        turned = np.einsum("ij,ij->i", face_normals_areas(rows @ frame, local[mine])[0],
-                           face_normals_areas(frame, before)[0])
-        hit |= turned <= 0.0
-    hit |= crossing_faces_in_frames((rows @ frame for frame in history(cols)), local, mine,
-                                    apart=True, others=others)
-    return hit
+
+    def zone_frames():
+        """The zone in each frame, its turns judged on the way: one pass over the history (a
+        crossing test that stops early has found every face crossing)."""
+        for frame in history(cols):
+            zone = rows @ frame
+            if restored is None:
+                turned = np.einsum("ij,ij->i", face_normals_areas(zone, local[mine])[0],
+                                   face_normals_areas(frame, before)[0])
+                hit[turned <= 0.0] = True
+            yield zone
+
+    crossed = crossing_faces_in_frames(zone_frames(), local, mine, apart=True, others=others)
+    return hit | crossed
