@@ -24,7 +24,7 @@ import numpy as np  # noqa: E402
 
 from foil_addon import api, meshio  # noqa: E402
 from foil_addon.core import FoilParams, FoilSimulation, WrapResult  # noqa: E402
-from foil_addon.core.testshapes import torus_mesh  # noqa: E402
+from foil_testkit.testshapes import torus_mesh  # noqa: E402
 
 
 def synthetic_result(n_vertices: int, n_frames: int) -> WrapResult:

@@ -3,9 +3,9 @@
 Adding a cloud is one line in ``CLOUDS``: a name and its source (and, optionally, the bigger tiers of the
 default run it should also appear in). Sources:
 
-* ``"analytic:NAME"``: ``foil_addon.core.clouds.NAME(n=..., seed=...)``; ``fixed=True`` clouds such as
+* ``"analytic:NAME"``: ``foil_testkit.clouds.NAME(n=..., seed=...)``; ``fixed=True`` clouds such as
   the paper's 12-point box are taken as they are (``NAME()``), never resampled or noised;
-* ``"model:FILE"``: ``foil_addon.core.clouds.load_model(FILE, n=..., seed=...)``, i.e.
+* ``"model:FILE"``: ``foil_testkit.clouds.load_model(FILE, n=..., seed=...)``, i.e.
   ``../shared/models/FILE.obj`` (relative to the repository root, or ``$FOIL_MODELS_DIR``) sampled
   area-uniformly; skipped with a message where the file is absent.
 

@@ -11,7 +11,7 @@ process, so its peak memory is its own and a crash or a missing package takes do
 Imports of the peer libraries happen inside the functions for the same reason. The worker's environment
 holds OpenMP/BLAS to ``ctx["threads"]`` threads (default 1, see run.py ``--threads``); PyMeshLab's
 Poisson takes its thread count as a parameter and gets the same number, and so do the foil's k-d tree
-queries (``foil_addon.core.parallel``).
+queries (``foil_addon.core.geometry.parallel``).
 
 The parameter choices below are the benchmark's, stated in BENCHMARKS.md:
 
@@ -74,7 +74,8 @@ def _outward_sign(points: np.ndarray, normals: np.ndarray) -> float:
 # -- the foil -------------------------------------------------------------------------------------------
 
 def foil(points, ctx):
-    from foil_addon.core import FoilParams, parallel, wrap
+    from foil_addon.core import FoilParams, wrap
+    from foil_addon.core.geometry import parallel
 
     parallel.QUERY_WORKERS = int(ctx.get("threads") or 1)   # the same thread count as the others
     kwargs = {}

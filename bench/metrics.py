@@ -1,6 +1,6 @@
 """The figures measured on every method's mesh, computed with foil_addon.core's quality functions.
 
-This module only calls the project's own measuring code (``foil_addon.core.quality``: edge_topology,
+This module only calls the project's own measuring code (``foil_addon.core.geometry.quality``: edge_topology,
 self_intersections, enclosure, point_mesh_distance, chamfer_hausdorff, triangle_min_angles) and
 turns the answers into the benchmark's figures; it re-implements none of them. A function the core
 does not (yet) have is reported as ``"n/a: ..."`` in the figure, not computed here.
@@ -27,13 +27,13 @@ MAX_ENCLOSURE_QUERIES = 10_000
 SEED = 20240601
 
 _MODULES = (
-    "foil_addon.core.quality",
-    "foil_addon.core.topology",
-    "foil_addon.core.intersect",
-    "foil_addon.core.winding",
-    "foil_addon.core.distance",
-    "foil_addon.core.mesh",
-    "foil_addon.core.clouds",
+    "foil_addon.core.geometry.quality",
+    "foil_addon.core.geometry.topology",
+    "foil_addon.core.geometry.intersect",
+    "foil_addon.core.geometry.winding",
+    "foil_addon.core.geometry.distance",
+    "foil_addon.core.geometry.mesh",
+    "foil_testkit.clouds",
 )
 
 

@@ -5,11 +5,11 @@
     .venv/bin/python bench/run.py --quick    # CI's subset, under 3 min
     .venv/bin/python bench/run.py --all      # the complete matrix, no budget (hours)
 
-What it does: builds the clouds listed in bench/cases.py (fixed seed) with foil_addon.core.clouds;
+What it does: builds the clouds listed in bench/cases.py (fixed seed) with foil_testkit.clouds;
 times each method on each cloud in its own worker process (bench/worker.py, run with the peers' Python
 from .venv-bench: its peak memory is its own, a crash or a missing package is one row), one at a time
 and within the budgets of bench/cases.py; then measures every mesh (bench/metrics.py, on
-foil_addon.core.quality), two at a time; then the foil's scaling series. It writes OUT/results.json and
+foil_addon.core.geometry.quality), two at a time; then the foil's scaling series. It writes OUT/results.json and
 OUT/results.csv, then the report (bench/report.py): BENCHMARKS.md, bench/summary.md and
 bench/figures/time_vs_points.png for the default run; the same three files inside OUT for --quick and
 --all, so CI never rewrites the committed ones.
@@ -53,14 +53,14 @@ def log(msg: str) -> None:
 # -- clouds ---------------------------------------------------------------------------------------------
 
 def _clouds_module():
-    """foil_addon.core.clouds; BENCH_CLOUDS_MODULE names a stand-in module (for testing the harness)."""
+    """foil_testkit.clouds; BENCH_CLOUDS_MODULE names a stand-in module (for testing the harness)."""
     import importlib
 
-    return importlib.import_module(os.environ.get("BENCH_CLOUDS_MODULE", "foil_addon.core.clouds"))
+    return importlib.import_module(os.environ.get("BENCH_CLOUDS_MODULE", "foil_testkit.clouds"))
 
 
 def make_cloud(spec, n, noise, seed):
-    """Build one cloud with foil_addon.core.clouds; returns a dict of arrays, or raises.
+    """Build one cloud with foil_testkit.clouds; returns a dict of arrays, or raises.
 
     Noise is added here, the same way for every source: Gaussian, sigma = ``noise`` times the bounding-box
     diagonal of the true surface, from its own seed. ``diag`` (what every distance is divided by) is that

@@ -103,7 +103,7 @@ def short_reason(exc: BaseException) -> str:
 
 
 def measure_into(rec: Record, cloud, V, F) -> None:
-    """Phase 3: the measurements (bench/metrics.py, on foil_addon.core.quality), saved as they come."""
+    """Phase 3: the measurements (bench/metrics.py, on foil_addon.core.geometry.quality), saved as they come."""
     rec.update(metrics_status="running")
     t0 = time.perf_counter()
     try:

@@ -69,7 +69,8 @@ _ensure_dependencies()
 
 import numpy as np  # noqa: E402
 
-from foil_addon.core import FoilParams, FoilSimulation, WrapResult, quality  # noqa: E402
+from foil_addon.core import FoilParams, FoilSimulation, WrapResult
+from foil_addon.core.geometry import quality
 
 PAPER_ITERATIONS = (10, 20, 40, 55)   # the iterations the paper's figures show
 SURFACE_TOL = 1e-3                    # enclosure tolerance, fraction of the bbox diagonal

@@ -11,7 +11,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository root
 
 from demo_scenes._common import DemoScene, guide_lines, main, points_object  # noqa: E402
-from foil_addon.core import FoilParams, clouds  # noqa: E402
+from foil_addon.core import FoilParams
+from foil_testkit import clouds
 
 
 def build(context):

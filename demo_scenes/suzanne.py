@@ -13,7 +13,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository r
 import numpy as np  # noqa: E402
 
 from demo_scenes._common import DemoScene, hide_reference, main, points_object  # noqa: E402
-from foil_addon.core import FoilParams, clouds  # noqa: E402
+from foil_addon.core import FoilParams
+from foil_testkit import clouds
 
 POINTS = 5000
 SEED = 7

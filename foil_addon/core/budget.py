@@ -30,7 +30,7 @@ from dataclasses import dataclass
 from math import ceil
 from types import SimpleNamespace
 
-from .levels import SPLIT_GROWTH, plan_levels, planned_vertices
+from .model.levels import SPLIT_GROWTH, plan_levels, planned_vertices
 from .params import FoilParams
 
 GIB = 1 << 30

@@ -16,7 +16,7 @@ import typing
 from pathlib import Path
 
 from .params import INTEGRATORS, FoilParams
-from .pointio import MESH_SUFFIXES, POINT_SUFFIXES, read_points, write_mesh
+from .fileio.pointio import MESH_SUFFIXES, POINT_SUFFIXES, read_points, write_mesh
 
 
 def _field_docs() -> dict:

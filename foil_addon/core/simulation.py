@@ -12,20 +12,24 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from . import attraction, budget, collapse, contact, flips, forces, integrate, parallel, refine
-from .cloud import Cloud, validate_points
-from .containment import Containment
-from .crossings import CLOSE_EDGES, close_face_pairs, crossing_guard
-from .folds import fold_guard
-from .levels import SPLIT_GROWTH, Level, plan_levels, planned_vertices, resolve_params
-from .intersect import has_self_intersection
-from .mesh import (Topology, edge_lengths, enclosed_volume, face_normals_areas, row_columns,
+from .constraints import attraction, contact
+from . import budget
+from .remesh import collapse, flips, refine
+from .model import forces, integrate
+from .geometry import parallel
+from .model.cloud import Cloud, validate_points
+from .guards.containment import Containment
+from .guards.crossings import CLOSE_EDGES, close_face_pairs, crossing_guard
+from .guards.folds import fold_guard
+from .model.levels import SPLIT_GROWTH, Level, plan_levels, planned_vertices, resolve_params
+from .geometry.intersect import has_self_intersection
+from .geometry.mesh import (Topology, edge_lengths, enclosed_volume, face_normals_areas, row_columns,
                    subdivide_midpoint, vertex_normals)
-from .quality import triangle_min_angles
+from .geometry.quality import triangle_min_angles
 from .params import FoilParams
 from .result import STAT_KEYS, WrapResult
-from .sphere import initial_foil
-from .vectors import norms
+from .model.sphere import initial_foil
+from .geometry.vectors import norms
 
 
 COARSE_LEVEL_BUDGET = 250  # a coarse level only prepares the next one: it need not settle fully

@@ -15,7 +15,7 @@ if BENCH not in sys.path:
 import metrics  # noqa: E402
 from measuring import MetricsServers  # noqa: E402
 
-from foil_addon.core.testshapes import icosphere  # noqa: E402
+from foil_testkit.testshapes import icosphere  # noqa: E402
 
 # Not bench/run.py's thread_env: importing run.py registers a bare foil_addon package (_paths),
 # and the Blender tests in the same session would get it instead of the add-on.

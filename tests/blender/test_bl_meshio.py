@@ -7,7 +7,7 @@ import pytest
 from blhelpers import edge_face_counts
 from foil_addon import api, meshio
 from foil_addon.core import WrapResult
-from foil_addon.core.testshapes import icosphere
+from foil_testkit.testshapes import icosphere
 
 
 def synthetic_result(k=12, subdivisions=2, repeat_at=None):

@@ -4,8 +4,10 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from foil_addon.core import FoilParams, clouds, quality, wrap
-from foil_addon.core.attraction import pressure_factor
+from foil_addon.core import FoilParams, wrap
+from foil_testkit import clouds
+from foil_addon.core.geometry import quality
+from foil_addon.core.constraints.attraction import pressure_factor
 
 
 def _factor(gaps, normal_z, strength=3.0, free=None, edge=1.0):

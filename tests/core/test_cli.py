@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from foil_addon.core import clouds
+from foil_testkit import clouds
 from foil_addon.core.cli import build_parser, main, params_from_args
 from foil_addon.core.params import FoilParams
-from foil_addon.core.pointio import read_mesh
-from foil_addon.core.quality import edge_topology
+from foil_addon.core.fileio.pointio import read_mesh
+from foil_addon.core.geometry.quality import edge_topology
 
 ROOT = Path(__file__).resolve().parents[2]
 QUICK = ["--resolution", "60", "--subdivisions", "0", "--max-iterations", "40"]

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from foil_addon.core import clouds
-from foil_addon.core.quality import (edge_topology, point_mesh_distance, self_intersections,
+from foil_testkit import clouds
+from foil_addon.core.geometry.quality import (edge_topology, point_mesh_distance, self_intersections,
                                      triangle_min_angles)
-from foil_addon.core.testshapes import signed_volume
+from foil_testkit.testshapes import signed_volume
 
 SHAPES = [(clouds.sphere, 0, 1e-3), (clouds.l_prism, 0, 1e-12), (clouds.star_prism, 0, 1e-12),
           (clouds.torus, 1, 1e-3)]

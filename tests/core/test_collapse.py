@@ -4,11 +4,13 @@ no collapse that would fold or cross a recorded frame."""
 import numpy as np
 import pytest
 
-from foil_addon.core import FoilParams, FoilSimulation, clouds, collapse
-from foil_addon.core.intersect import has_self_intersection
-from foil_addon.core.mesh import Topology
-from foil_addon.core.testshapes import icosphere, signed_volume
-from foil_addon.core.topology import edge_topology
+from foil_addon.core import FoilParams, FoilSimulation
+from foil_testkit import clouds
+from foil_addon.core.remesh import collapse
+from foil_addon.core.geometry.intersect import has_self_intersection
+from foil_addon.core.geometry.mesh import Topology
+from foil_testkit.testshapes import icosphere, signed_volume
+from foil_addon.core.geometry.topology import edge_topology
 
 
 def pillow():

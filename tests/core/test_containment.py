@@ -3,14 +3,17 @@
 import numpy as np
 import pytest
 
-from foil_addon.core import clouds, quality, wrap, FoilParams
-from foil_addon.core.containment import (Containment, _squared_distances, closest_on_triangles, dot,
-                                         signed_depths)
-from foil_addon.core.contact import vertex_faces
-from foil_addon.core.distance import point_mesh_distance, point_triangle_sq
-from foil_addon.core.mesh import Topology, edge_face_pairs, face_edge_index
-from foil_addon.core.sphere import initial_foil
-from foil_addon.core.winding import winding_numbers_exact
+from foil_testkit import clouds
+from foil_addon.core.geometry import quality
+from foil_addon.core import wrap, FoilParams
+from foil_addon.core.geometry.closest import closest_on_triangles, squared_distances
+from foil_addon.core.geometry.mesh import vertex_faces
+from foil_addon.core.geometry.vectors import dot
+from foil_addon.core.guards.containment import Containment, signed_depths
+from foil_addon.core.geometry.distance import point_mesh_distance, point_triangle_sq
+from foil_addon.core.geometry.mesh import Topology, edge_face_pairs, face_edge_index
+from foil_addon.core.model.sphere import initial_foil
+from foil_addon.core.geometry.winding import winding_numbers_exact
 from scipy.spatial import cKDTree
 
 
@@ -33,7 +36,7 @@ def test_squared_distances_from_dot_products_match_an_independent_distance():
     p[:200] = a[:200] + 0.3 * (b[:200] - a[:200]) + 0.3 * (c[:200] - a[:200])   # in the face
     ab, ac, ap = b - a, c - a, p - a
     e, f, g = dot(ab, ab), dot(ab, ac), dot(ac, ac)
-    sq = _squared_distances(dot(ap, ap), dot(ab, ap), dot(ac, ap), e, f, g, 1.0 / (e * g - f * f))
+    sq = squared_distances(dot(ap, ap), dot(ab, ap), dot(ac, ap), e, f, g, 1.0 / (e * g - f * f))
     np.testing.assert_allclose(sq, point_triangle_sq(p, a, b, c), rtol=1e-9, atol=1e-12)
 
 
@@ -230,7 +233,7 @@ def test_a_point_nearest_a_split_midpoint_is_judged_against_the_next_vertex_too(
     around that vertex alone read the point 3.6e-3 inside, while it is 1.1e-3 outside, and the
     guard let it go; the faces across a narrow fan's rim are now searched as well."""
     from pathlib import Path
-    from foil_addon.core import containment
+    from foil_addon.core.guards import containment
     data = np.load(Path(__file__).parent / "data" / "narrow_fan.npz")
     x, faces, point = data["x"], data["faces"].astype(np.int64), data["point"][None]
     topo = Topology.from_faces(faces, len(x))

@@ -2,10 +2,10 @@
 
 import numpy as np
 
-from foil_addon.core.contact import vertex_faces
-from foil_addon.core.crossings import close_face_pairs, crossing_guard
-from foil_addon.core.intersect import self_intersections
-from foil_addon.core.mesh import Topology, edge_lengths
+from foil_addon.core.geometry.mesh import vertex_faces
+from foil_addon.core.guards.crossings import close_face_pairs, crossing_guard
+from foil_addon.core.geometry.intersect import self_intersections
+from foil_addon.core.geometry.mesh import Topology, edge_lengths
 
 
 def _sheet(n, h, z, shift=0.0, first=0):

@@ -6,8 +6,10 @@ import pytest
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
-from foil_addon.core import flips, quality
-from foil_addon.core.topology import edge_topology
+from foil_addon.core.remesh import flips
+from foil_addon.core.remesh.quads import Quads
+from foil_addon.core.geometry import quality
+from foil_addon.core.geometry.topology import edge_topology
 
 
 def rhombus_pyramid(lift=0.0):
@@ -33,7 +35,7 @@ def edges(faces):
 
 def test_quads_name_every_edge_once_with_its_two_faces_in_order():
     x, faces = rhombus_pyramid()
-    quads = flips.Quads.of(faces, len(x))
+    quads = Quads.of(faces, len(x))
     assert len(quads.p) == len(edges(faces)) == 9
     for p, q, c1, c2, f1, f2 in zip(*quads[:6]):
         assert (p, q, c1) in {tuple(np.roll(faces[f1], k)) for k in range(3)}
@@ -98,7 +100,7 @@ def test_a_frame_in_which_the_new_triangles_would_fold_keeps_the_diagonal():
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_a_crumpled_sphere_gains_angles_and_stays_closed(seed):
-    from foil_addon.core.sphere import initial_foil
+    from foil_addon.core.model.sphere import initial_foil
     x, faces = initial_foil(400, np.zeros(3), 1.0)
     rng = np.random.default_rng(seed)
     x = x * (1.0 + 0.02 * rng.standard_normal(len(x)))[:, None]   # still star-shaped
@@ -180,7 +182,8 @@ def test_a_crowded_quad_flips_only_if_no_recorded_frame_would_cross():
 
 @pytest.fixture(scope="module")
 def star_prism_runs():
-    from foil_addon.core import FoilParams, clouds, wrap
+    from foil_addon.core import FoilParams, wrap
+    from foil_testkit import clouds
     cloud = clouds.star_prism(n=2000, seed=0)
     params = FoilParams(target_vertices=2562)
     return cloud, wrap(cloud.points, params), wrap(cloud.points, params.replace(edge_flips=False))
@@ -209,7 +212,7 @@ def test_every_frame_stays_valid_with_the_flipped_faces(star_prism_runs):
 
 
 def test_the_point_search_in_chunks_finds_what_one_search_finds(monkeypatch):
-    from foil_addon.core.sphere import initial_foil
+    from foil_addon.core.model.sphere import initial_foil
     x, faces = initial_foil(400, np.zeros(3), 1.0)
     rng = np.random.default_rng(3)
     x = x * (1.0 + 0.05 * rng.standard_normal(len(x)))[:, None]
@@ -227,8 +230,8 @@ def test_a_quad_inside_one_face_of_a_coarser_mesh_is_found_from_its_supports():
     """Twice subdivided, an icosahedron's edges inside one of its faces have both their faces in
     that face's plane; those across its edges do not. The supports (the coarse vertices each fine
     vertex is made of) must tell them apart."""
-    from foil_addon.core.mesh import row_columns, subdivide_midpoint
-    from foil_addon.core.testshapes import icosphere
+    from foil_addon.core.geometry.mesh import row_columns, subdivide_midpoint
+    from foil_testkit.testshapes import icosphere
     coarse, faces = icosphere(0)
     pick = sp.identity(len(coarse), format="csr")
     for _ in range(2):
@@ -237,7 +240,7 @@ def test_a_quad_inside_one_face_of_a_coarser_mesh_is_found_from_its_supports():
     x = pick @ coarse
     support = row_columns(pick)
     assert support.shape == (len(x), 3)
-    quads = flips.Quads.of(faces, len(x))
+    quads = Quads.of(faces, len(x))
     normal = np.cross(x[faces[:, 1]] - x[faces[:, 0]], x[faces[:, 2]] - x[faces[:, 0]])
     normal /= np.linalg.norm(normal, axis=1)[:, None]
     same_plane = np.einsum("ij,ij->i", normal[quads.f1], normal[quads.f2]) > 1 - 1e-9

@@ -4,7 +4,7 @@ FOLD_COS, nor turn a triangle over; everything else moves as proposed."""
 import numpy as np
 import pytest
 
-from foil_addon.core import folds
+from foil_addon.core.guards import folds
 
 # Two triangles hinged on the edge a-b, and a third one apart from them that only ever slides.
 FACES = np.array([[0, 1, 2], [1, 0, 3], [4, 5, 6]])

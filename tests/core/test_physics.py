@@ -5,12 +5,12 @@ import pytest
 
 from scipy.sparse.csgraph import shortest_path
 
-from foil_addon.core import forces, integrate
-from foil_addon.core.contact import tangential_smoothing
-from foil_addon.core.mesh import (Topology, enclosed_volume, subdivide_midpoint, unique_edges,
+from foil_addon.core.model import forces, integrate
+from foil_addon.core.constraints.contact import tangential_smoothing
+from foil_addon.core.geometry.mesh import (Topology, enclosed_volume, subdivide_midpoint, unique_edges,
                                   vertex_normals)
-from foil_addon.core.sphere import fibonacci_sphere, initial_foil
-from foil_addon.core.topology import edge_topology
+from foil_addon.core.model.sphere import fibonacci_sphere, initial_foil
+from foil_addon.core.geometry.topology import edge_topology
 
 
 def sphere_topo(n=200, radius=1.0):

@@ -6,8 +6,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from foil_addon.core.pointio import read_mesh, read_points, write_mesh
-from foil_addon.core.testshapes import icosphere
+from foil_addon.core.fileio.pointio import read_mesh, read_points, write_mesh
+from foil_testkit.testshapes import icosphere
 
 RNG = np.random.default_rng(0)
 PTS = RNG.normal(size=(50, 3))

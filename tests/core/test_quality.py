@@ -3,15 +3,15 @@
 import numpy as np
 import pytest
 
-from foil_addon.core import clouds
-from foil_addon.core.distance import point_triangle_sq
-from foil_addon.core.quality import (bbox_diagonal, chamfer_hausdorff, degenerate_faces,
+from foil_testkit import clouds
+from foil_addon.core.geometry.distance import point_triangle_sq
+from foil_addon.core.geometry.quality import (bbox_diagonal, chamfer_hausdorff, degenerate_faces,
                                      edge_topology, enclosure, has_self_intersection,
                                      intersecting_faces, point_mesh_distance, sample_surface,
                                      self_intersections, triangle_min_angles, winding_numbers,
                                      winding_numbers_exact)
-from foil_addon.core.testshapes import dented_box, icosphere, signed_volume, torus_mesh
-from foil_addon.core.tritri import segment_triangle, triangles_intersect
+from foil_testkit.testshapes import dented_box, icosphere, signed_volume, torus_mesh
+from foil_addon.core.geometry.tritri import segment_triangle, triangles_intersect
 
 TET_V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
 TET_F = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
@@ -332,7 +332,7 @@ def test_bbox_diagonal_and_enclosure():
 def _model(name):
     if not clouds.model_path(name).is_file():
         pytest.skip(f"{clouds.model_path(name)} absent: the shared test models are not here")
-    from foil_addon.core.pointio import read_mesh
+    from foil_addon.core.fileio.pointio import read_mesh
     return clouds.merge_coincident(*read_mesh(clouds.model_path(name)))
 
 
@@ -348,7 +348,7 @@ def test_spot_is_clean_and_suzanne_is_messy():
 
 
 def test_chunked_broad_phase_finds_the_same_pairs(monkeypatch):
-    from foil_addon.core import intersect
+    from foil_addon.core.geometry import intersect
     V, F = icosphere(3)
     V = V.copy()
     V[[0, 5, 9]] *= -1.4  # three spikes through the far side
@@ -364,7 +364,7 @@ def test_frame_tests_walk_a_crowded_frame_in_bounded_pieces(monkeypatch):
     """In a coarse frame every face of a fine mesh sits on a few spots, so the box search finds
     pairs by the hundred thousand: it hands them over in pieces of about _BROAD_CAP, the same
     pairs in all, and the verdicts do not change."""
-    from foil_addon.core import intersect
+    from foil_addon.core.geometry import intersect
     V, F = icosphere(3)
     rng = np.random.default_rng(1)
     spots = np.array([[0, 0, 5], [0.1, 0, 5], [0, 0.1, 5]])
@@ -393,7 +393,7 @@ def test_frame_tests_walk_a_crowded_frame_in_bounded_pieces(monkeypatch):
 def test_crossing_faces_in_frames_is_every_frame_tested_alone():
     """The windowed search (boxes swept over several frames) finds what testing each frame on
     its own finds: the faces that cross in at least one frame, and no others."""
-    from foil_addon.core.intersect import crossing_faces, crossing_faces_in_frames
+    from foil_addon.core.geometry.intersect import crossing_faces, crossing_faces_in_frames
     V, F = icosphere(3)
     rng = np.random.default_rng(3)
     frames = [V * (1 + 0.05 * k) for k in range(7)]
@@ -411,7 +411,7 @@ def test_crossing_faces_in_frames_is_every_frame_tested_alone():
     assert np.array_equal(crossing_faces(frames[2], F, np.arange(len(F))),
                           intersecting_faces(frames[2], F))
     # against some faces only: what testing every pair with them finds
-    from foil_addon.core.intersect import pairs_intersect
+    from foil_addon.core.geometry.intersect import pairs_intersect
     others = rng.choice(len(F), 300, replace=False)
     pairs = np.array([(f, g) for f in faces for g in others if f != g])
     brute = np.zeros(len(F), dtype=bool)
@@ -432,7 +432,7 @@ def test_subdivided_mesh_has_no_self_intersection():
     """Midpoint children lie in their parent's plane only up to round-off; a float-only sign
     reads some of their corner touches as crossings (a randomly rotated sphere shows it)."""
     from scipy.spatial.transform import Rotation
-    from foil_addon.core.mesh import subdivide_midpoint
+    from foil_addon.core.geometry.mesh import subdivide_midpoint
     V, F = icosphere(2, 1.0)
     V = Rotation.random(random_state=5).apply(V) * 0.137 + [0.31, -0.07, 0.5]
     for _ in range(2):
@@ -445,7 +445,7 @@ def _pieces_of_one_face(seed):
     """A rotated triangle cut by three midpoint subdivisions: its 64 pieces lie in its plane
     only up to round-off. Every pair of pieces, and whether the two share a corner."""
     from scipy.spatial.transform import Rotation
-    from foil_addon.core.mesh import subdivide_midpoint
+    from foil_addon.core.geometry.mesh import subdivide_midpoint
     V = Rotation.random(random_state=seed).apply(np.eye(3)) * 0.37 + [0.2, -0.4, 0.9]
     F = np.array([[0, 1, 2]])
     for _ in range(3):
@@ -457,7 +457,7 @@ def _pieces_of_one_face(seed):
 
 @pytest.mark.parametrize("seed", [2, 9])
 def test_float_separation_parts_pieces_of_one_face_that_share_no_corner(seed):
-    from foil_addon.core.tritri import separated
+    from foil_addon.core.geometry.tritri import separated
     P, Q, shared = _pieces_of_one_face(seed)
     apart = separated(P, Q)
     assert apart[~shared].all()
@@ -467,7 +467,7 @@ def test_float_separation_parts_pieces_of_one_face_that_share_no_corner(seed):
 def test_float_separation_never_parts_triangles_that_barely_touch():
     """Q's corner placed on P (up to round-off) or a hair off it: whatever the exact signs say,
     the float filter must not call apart a pair that meets."""
-    from foil_addon.core.tritri import _triangles_intersect, separated
+    from foil_addon.core.geometry.tritri import _triangles_intersect, separated
     rng = np.random.default_rng(5)
     P = rng.random((20000, 3, 3))
     w = rng.dirichlet([1, 1, 1], size=20000)
@@ -483,7 +483,7 @@ def test_float_separation_never_parts_triangles_that_barely_touch():
 def test_pieces_of_one_face_need_no_exact_arithmetic(monkeypatch):
     """Nearly coplanar pairs are what sends the orientation signs to exact arithmetic; the float
     separation settles those that share no corner before any sign is taken."""
-    from foil_addon.core import exact
+    from foil_addon.core.geometry import exact
     P, Q, shared = _pieces_of_one_face(4)
 
     def no_exact(*args):
@@ -497,7 +497,7 @@ def test_pieces_of_one_face_need_no_exact_arithmetic(monkeypatch):
 
 def test_exact_orientation_sign_of_nearly_coplanar_points():
     from fractions import Fraction
-    from foil_addon.core.exact import orient
+    from foil_addon.core.geometry.exact import orient
     rng = np.random.default_rng(11)
     a, b, c = rng.random((3, 2000, 3))
     d = a + 0.37 * (b - a) + 0.21 * (c - a) + rng.normal(scale=1e-17, size=(2000, 3))

@@ -3,12 +3,15 @@
 import numpy as np
 import pytest
 
-from foil_addon.core import FoilParams, FoilSimulation, clouds, quality, refine
-from foil_addon.core.intersect import has_self_intersection
-from foil_addon.core.levels import SPLIT_DEGREE, SPLIT_GROWTH, Level, planned_vertices
-from foil_addon.core.mesh import Topology, face_normals_areas
-from foil_addon.core.testshapes import icosphere, signed_volume
-from foil_addon.core.topology import edge_topology
+from foil_addon.core import FoilParams, FoilSimulation
+from foil_testkit import clouds
+from foil_addon.core.geometry import quality
+from foil_addon.core.remesh import refine
+from foil_addon.core.geometry.intersect import has_self_intersection
+from foil_addon.core.model.levels import SPLIT_DEGREE, SPLIT_GROWTH, Level, planned_vertices
+from foil_addon.core.geometry.mesh import Topology, face_normals_areas
+from foil_testkit.testshapes import icosphere, signed_volume
+from foil_addon.core.geometry.topology import edge_topology
 
 
 def stretched_sphere():

@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from foil_addon.core.contact import self_collision
-from foil_addon.core.mesh import Topology
+from foil_addon.core.constraints.contact import self_collision
+from foil_addon.core.geometry.mesh import Topology
 
 GAP = 0.75
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from foil_addon.core.vectors import cross, norms
+from foil_addon.core.geometry.vectors import cross, norms
 
 
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])

@@ -4,11 +4,13 @@ import numpy as np
 from scipy.spatial import cKDTree
 import pytest
 
-from foil_addon.core import FoilParams, FoilSimulation, clouds, quality, wrap
-from foil_addon.core.distance import chamfer_hausdorff
-from foil_addon.core.intersect import self_intersections
-from foil_addon.core.mesh import edge_lengths
-from foil_addon.core.topology import edge_topology
+from foil_addon.core import FoilParams, FoilSimulation, wrap
+from foil_testkit import clouds
+from foil_addon.core.geometry import quality
+from foil_addon.core.geometry.distance import chamfer_hausdorff
+from foil_addon.core.geometry.intersect import self_intersections
+from foil_addon.core.geometry.mesh import edge_lengths
+from foil_addon.core.geometry.topology import edge_topology
 
 SMALL = FoilParams(target_vertices=2562)
 
@@ -35,7 +37,7 @@ def test_box_is_a_valid_closed_foil(box_result):
 def test_box_reaches_every_point_including_the_four_dents(box_result):
     points = clouds.paper_box().points
     diag = quality.bbox_diagonal(points)
-    from foil_addon.core.distance import point_mesh_distance
+    from foil_addon.core.geometry.distance import point_mesh_distance
     distance = point_mesh_distance(box_result.vertices, box_result.faces, points)
     assert distance.max() <= 1e-3 * diag
     assert box_result.fixed.sum() == len(points)        # one foil vertex pinned on each point
@@ -255,7 +257,7 @@ def test_once_the_step_cap_has_decayed_only_snaps_move_the_foil(monkeypatch):
     """The settle stills every move of a step near the cloud, smoothing included, so contacts that
     chatter come to rest; a vertex that snaps onto a point still jumps there (and may be put half
     back), and foil farther than SETTLE_SMOOTHING_REACH edges from every point keeps smoothing."""
-    from foil_addon.core import contact
+    from foil_addon.core.constraints import contact
     from foil_addon.core.simulation import SETTLE_AFTER, SETTLE_SMOOTHING_REACH
     sim = FoilSimulation(clouds.sphere(600, seed=3).points, FoilParams())
     while sim.level_index < sim.plan.subdivisions:

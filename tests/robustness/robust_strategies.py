@@ -12,7 +12,8 @@ import re
 import numpy as np
 from hypothesis import strategies as st
 
-from foil_addon.core import FoilParams, quality
+from foil_addon.core import FoilParams
+from foil_addon.core.geometry import quality
 
 PROFILE = os.environ.get("HYPOTHESIS_PROFILE", "ci")
 #: per profile: the largest cloud, and a foil budget that keeps one ci wrap near a second

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from foil_addon.core import FoilParams, FoilSimulation, budget, wrap
-from foil_addon.core.levels import SPLIT_GROWTH
+from foil_addon.core.model.levels import SPLIT_GROWTH
 
 
 def test_two_million_points_are_refused_up_front_saying_how_to_proceed():

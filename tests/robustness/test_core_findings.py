@@ -6,7 +6,8 @@ lead's files), kept as regression tests once fixed. The first: a final level tha
 import numpy as np
 import pytest
 
-from foil_addon.core import FoilParams, quality, wrap
+from foil_addon.core import FoilParams, wrap
+from foil_addon.core.geometry import quality
 from robust_strategies import assert_valid_foil, build_cloud, small_params
 
 

@@ -14,8 +14,8 @@ import pytest
 from hypothesis import event, given, note, settings
 from hypothesis import strategies as st
 
-from foil_addon.core.pointio import read_mesh, read_points, write_mesh
-from foil_addon.core.testshapes import icosphere
+from foil_addon.core.fileio.pointio import read_mesh, read_points, write_mesh
+from foil_testkit.testshapes import icosphere
 
 V, F = icosphere(1)
 FORMATS = ("ascii.ply", "little.ply", "big.ply", "mesh.obj", "points.xyz", "points.csv",

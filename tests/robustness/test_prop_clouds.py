@@ -8,7 +8,8 @@ random parameters. Never a NaN, a crash, an invalid mesh or a silent bad mesh.
 from hypothesis import Phase, event, given, note, settings
 from hypothesis import strategies as st
 
-from foil_addon.core import FoilParams, quality, wrap
+from foil_addon.core import FoilParams, wrap
+from foil_addon.core.geometry import quality
 from robust_strategies import (assert_clear_refusal, assert_valid_foil, clouds, params,
                                small_params, unenclosed)
 

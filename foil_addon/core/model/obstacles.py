@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial import cKDTree
-from .vectors import norms
+from ..geometry.vectors import norms
 
 STRING_NEIGHBOURS = 6
 MAX_OBSTACLES = 6_000_000

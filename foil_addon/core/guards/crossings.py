@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import parallel
-from .intersect import pairs_intersect
-from .mesh import Topology
+from ..geometry import parallel
+from ..geometry.intersect import pairs_intersect
+from ..geometry.mesh import Topology
 
 CLOSE_EDGES = 1.0   # vertices nearer than this many mean edges, not sharing an edge, are close
 ROUNDS = 3

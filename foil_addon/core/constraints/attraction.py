@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import parallel
-from .containment import dot
+from ..geometry import parallel
+from ..geometry.vectors import dot
 
 
 def pressure_factor(x: np.ndarray, normals: np.ndarray, free: np.ndarray, tree, obstacles,

@@ -28,14 +28,15 @@ Flips go in rounds of edges that share no face, the largest gains first.
 from __future__ import annotations
 
 import itertools
-from typing import Callable, Iterable, NamedTuple
+from typing import Iterable
 
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .intersect import crossing_faces, crossing_faces_in_frames
-from .quality import triangle_min_angles
-from .vectors import cross, norms
+from ..geometry.intersect import crossing_faces, crossing_faces_in_frames
+from .quads import History, Quads, Supports, zone_mesh
+from ..geometry.quality import triangle_min_angles
+from ..geometry.vectors import cross, norms
 
 MAX_DIHEDRAL = 30.0    # degrees between the two faces' normals in the final foil
 FRAME_DIHEDRAL = 90.0  # degrees between them in any recorded frame
@@ -45,44 +46,6 @@ SEARCH_CHUNK = 4096  # quads per neighbour search for cloud points
 
 CROWDED_ROUNDS = 1   # rounds of the last pass (each tests every frame exactly), for pairs
 CROWDED_WORST = 10.0  # among this percentile of the foil's worst triangles only
-
-History = Callable[[np.ndarray], Iterable[np.ndarray]]
-"""Given vertex ids (u,), yields their positions (u, 3) in each recorded frame."""
-Supports = Callable[[np.ndarray], list]
-"""Given vertex ids (u,), for each recorded frame: the (u, w) vertices of that frame's coarser
-mesh (-1 padded) that make up each id's position, one array shared by the frames of a level, or
-None for frames of the final topology."""
-
-
-class Quads(NamedTuple):
-    """Every edge p-q of a closed oriented mesh with its faces f1 = (p, q, c1), f2 = (q, p, c2)."""
-    p: np.ndarray
-    q: np.ndarray
-    c1: np.ndarray
-    c2: np.ndarray
-    f1: np.ndarray
-    f2: np.ndarray
-    keys: np.ndarray    # key lo * n + hi of the edge p-q (ascending in ``of``)
-
-    @classmethod
-    def of(cls, faces: np.ndarray, n: int) -> "Quads":
-        faces = np.asarray(faces, dtype=np.int64)     # keys lo * n + hi overflow int32
-        tail, head = faces.ravel(), faces[:, [1, 2, 0]].ravel()
-        opposite = faces[:, [2, 0, 1]].ravel()
-        key = np.minimum(tail, head) * n + np.maximum(tail, head)
-        order = np.argsort(key, kind="stable")
-        one, two = order[0::2], order[1::2]            # closed: every edge has two half-edges
-        return cls(tail[one], head[one], opposite[one], opposite[two], one // 3, two // 3,
-                   key[one])
-
-    def take(self, rows: np.ndarray) -> "Quads":
-        return Quads(*(a[rows] for a in self))
-
-    def flipped(self) -> tuple[np.ndarray, np.ndarray]:
-        """The two faces with the other diagonal c1-c2, in the same orientation."""
-        return (np.stack([self.p, self.c2, self.c1], axis=1),
-                np.stack([self.q, self.c1, self.c2], axis=1))
-
 
 def _keeps_facing(P, Q, C1, C2, max_dihedral: float) -> np.ndarray:
     """Whether the quads (corner positions, any leading shape) are folded no sharper than
@@ -223,15 +186,6 @@ def _candidates(x, faces, points, tree, allowance, history, crowded, near_crowd,
     if len(rows) == 0:
         return None
     return quads.take(rows[_independent(quads.take(rows), gain, len(faces), n)])
-
-
-def zone_mesh(faces, changed, among):
-    """The faces ``among`` with the ``changed`` ones, as a mesh of their own: its vertex ids
-    (into ``faces``' vertices), its faces (local ids), and the rows in it of ``changed`` and of
-    ``among``."""
-    zone = np.union1d(among, changed)
-    ids, local = np.unique(faces[zone], return_inverse=True)
-    return ids, local.reshape(-1, 3), np.searchsorted(zone, changed), np.searchsorted(zone, among)
 
 
 def _crossing_in_frames(x, history: History, crowded: np.ndarray, supports: Supports | None):

@@ -64,6 +64,11 @@ def row_table(matrix: sp.csr_matrix, fill) -> np.ndarray:
     return table
 
 
+def vertex_faces(topo: Topology) -> np.ndarray:
+    """(n, d) faces around each vertex, padded with -1 (d = the largest valence)."""
+    return row_table(topo.face_scatter, -1)
+
+
 def face_edge_index(topo: Topology) -> np.ndarray:
     """(m, 3) index into ``topo.edges`` of the edges ab, bc, ca of every face."""
     n = topo.n_vertices

@@ -7,9 +7,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import parallel
-from .mesh import Topology
-from .vectors import cross, norms
+from ..geometry import parallel
+from ..geometry.mesh import Topology
+from ..geometry.vectors import cross, norms
 
 
 def _stretch(length: np.ndarray, rest: np.ndarray, tension_only: bool) -> np.ndarray:

@@ -14,10 +14,9 @@ import scipy.sparse as sp
 
 from . import forces
 from .cloud import Cloud
-from .mesh import Topology, edge_face_pairs, edge_lengths, face_edge_index
-from .contact import vertex_faces
+from ..geometry.mesh import Topology, edge_face_pairs, edge_lengths, face_edge_index, vertex_faces
 from .obstacles import Obstacles, build_obstacles
-from .params import FoilParams
+from ..params import FoilParams
 
 COARSE_VERTICES = 1000          # vertices aimed at on the coarsest level
 VERTICES_PER_POINT = 0.75       # final foil vertices per cloud point, by default: at 0.5 the

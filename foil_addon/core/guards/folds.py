@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .mesh import face_normals_areas
+from ..geometry.mesh import face_normals_areas
 
 FOLD_COS = -0.7     # adjacent face normals this far apart (a crease of ~134 degrees) are a fold
 FOLD_ROUNDS = 3

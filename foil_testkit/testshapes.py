@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .topology import unique_edges
-from .vectors import cross
+from foil_addon.core.geometry.topology import unique_edges
+from foil_addon.core.geometry.vectors import cross
 
 
 def signed_volume(V, F) -> float:

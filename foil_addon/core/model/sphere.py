@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import ConvexHull
 
-from .mesh import orient_outward
+from ..geometry.mesh import orient_outward
 
 
 def fibonacci_sphere(n: int) -> np.ndarray:

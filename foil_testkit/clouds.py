@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .distance import sample_surface
-from .pointio import read_mesh
-from .quality import bbox_diagonal
+from foil_addon.core.geometry.distance import sample_surface
+from foil_addon.core.fileio.pointio import read_mesh
+from foil_addon.core.geometry.quality import bbox_diagonal
 from .testshapes import dented_box, icosphere, l_polygon, prism_mesh, star_polygon, torus_mesh
 
 

@@ -31,3 +31,8 @@ def norms(v: np.ndarray) -> np.ndarray:
     v = np.asarray(v)
     x, y, z = v[..., 0], v[..., 1], v[..., 2]
     return np.sqrt(x * x + y * y + z * z)
+
+
+def dot(u, v):
+    """Row-wise dot products over the last axis, any leading shape."""
+    return np.einsum("...k,...k->...", u, v)

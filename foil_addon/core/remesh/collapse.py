@@ -33,11 +33,11 @@ from typing import NamedTuple
 import numpy as np
 import scipy.sparse as sp
 
-from .flips import History, Quads, zone_mesh
-from .intersect import crossing_faces, crossing_faces_in_frames
-from .mesh import Topology, face_normals_areas, row_table
-from .quality import triangle_min_angles
-from .vectors import norms
+from .quads import History, Quads, zone_mesh
+from ..geometry.intersect import crossing_faces, crossing_faces_in_frames
+from ..geometry.mesh import Topology, face_normals_areas, row_table
+from ..geometry.quality import triangle_min_angles
+from ..geometry.vectors import norms
 
 MAX_TURN = 45.0    # degrees a changed face's normal may turn in the current foil
 MIN_ANGLE = 15.0   # degrees: the smallest angle a changed face may have in the current foil

@@ -16,10 +16,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from . import parallel
-from .containment import AB, AC, E, F, G, INV, FaceFrames, dot, dot3
-from .mesh import Topology, face_normals_areas, row_table
-from .vectors import cross, norms
+from ..geometry import parallel
+from ..geometry.closest import AB, AC, E, F, G, INV, FaceFrames, dot3
+from ..geometry.mesh import Topology, face_normals_areas, row_table
+from ..geometry.vectors import cross, dot, norms
 
 SUPPORT_NEIGHBOURS = 16
 SAME_SHEET_COS = 0.5   # colliding vertices whose normals agree this well lie on one sheet
@@ -190,11 +190,6 @@ def tangential_smoothing(x: np.ndarray, normals: np.ndarray, free: np.ndarray, t
         delta[~free] = 0.0
         y = y + lam * delta
     return y - x
-
-
-def vertex_faces(topo: Topology) -> np.ndarray:
-    """(n, d) faces around each vertex, padded with -1 (d = the largest valence)."""
-    return row_table(topo.face_scatter, -1)
 
 
 def point_face_contact(x: np.ndarray, free: np.ndarray, topo: Topology, around: np.ndarray,

@@ -24,8 +24,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from .flips import Quads
-from .vectors import norms
+from .quads import Quads
+from ..geometry.vectors import norms
 
 
 def _earlier_uses(order: np.ndarray, ids: np.ndarray) -> np.ndarray:

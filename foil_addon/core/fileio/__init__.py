@@ -1,0 +1,2 @@
+"""Reading point clouds and writing meshes (PLY, OBJ, XYZ/CSV/TXT, NPY).
+"""

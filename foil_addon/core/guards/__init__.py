@@ -1,0 +1,3 @@
+"""What keeps a step valid or undoes part of it: folds, crossings of the foil through itself and
+the enclosure of every cloud point. Depends on geometry/.
+"""
