@@ -85,13 +85,13 @@ class WrapJob:
 
     # -- progress -------------------------------------------------------------------------------
     def progress(self) -> float:
-        total = self.sim.estimated_total_iterations or self.sim.params.max_iterations
+        total = self.sim.params.max_iterations
         return 1.0 if self.sim.done else min(1.0, self.sim.iteration / max(1, total))
 
     def status_text(self, interactive: bool = True) -> str:
         sim, info = self.sim, self.info
         elapsed = time.perf_counter() - self.started
-        total = sim.estimated_total_iterations or sim.params.max_iterations
+        total = sim.params.max_iterations
         eta = ""
         if sim.iteration and not sim.done:
             bound = "<= " if total >= sim.params.max_iterations else "~"

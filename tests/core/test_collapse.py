@@ -181,9 +181,9 @@ def test_the_flips_skip_no_frame_test_across_a_collapse(torus_with_a_web):
     only while the current faces, seen in that frame, lie in its faces: a collapse moves the
     surface, so frames from before one must offer no supports."""
     sim, _ = torus_with_a_web
-    maps = sim._prolongations
+    maps = sim.recorder.prolongations
     last_collapse = max(s for s, op in enumerate(maps) if op.shape[0] < op.shape[1])
-    stages = [stage for stage, _ in sim._frames]
+    stages = [stage for stage, _ in sim.recorder.frames]
     assert min(stages) <= last_collapse < sim.stage
     supports = sim._supports(np.arange(len(sim.x)))
     for stage, support in zip(stages, supports):

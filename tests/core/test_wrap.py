@@ -245,11 +245,11 @@ def test_the_step_cap_decays_only_late_on_the_finest_level():
     from foil_addon.core.simulation import SETTLE_AFTER, SETTLE_DECAY
     sim = FoilSimulation(clouds.sphere(600, seed=3).points, FoilParams())
     assert sim.plan.subdivisions > 0
-    sim.iteration = sim._level_start + SETTLE_AFTER + 10
+    sim.iteration = sim.level_start + SETTLE_AFTER + 10
     assert sim._settling() == 1.0, "a coarse level decayed"
     sim.level_index = sim.plan.subdivisions
     assert sim._settling() == pytest.approx(SETTLE_DECAY ** 10)
-    sim.iteration = sim._level_start + SETTLE_AFTER
+    sim.iteration = sim.level_start + SETTLE_AFTER
     assert sim._settling() == 1.0
 
 
@@ -273,7 +273,7 @@ def test_once_the_step_cap_has_decayed_only_snaps_move_the_foil(monkeypatch):
         return count
 
     monkeypatch.setattr(contact, "snap", snap_and_note)
-    sim.iteration = sim._level_start + SETTLE_AFTER + 150
+    sim.iteration = sim.level_start + SETTLE_AFTER + 150
     settle = sim._settling()
     x_old = sim.x.copy()
     edge = float(edge_lengths(x_old, sim.level.topo.edges).mean())

@@ -31,7 +31,7 @@ def test_divergence_mid_run_rolls_back_to_the_last_checkpoint():
     sim = FoilSimulation(CLOUD, FoilParams(**SMALL, epsilon=1e-12))  # still running after 15
     for _ in range(15):
         sim.step()
-    checkpoint_iteration, _level, checkpoint_x = sim._checkpoint[:3]
+    checkpoint_iteration, checkpoint_x = sim._checkpoint.iteration, sim._checkpoint.x
     assert not sim.done and not np.array_equal(sim.x, checkpoint_x), "moved on since the checkpoint"
     sim.v[:] = np.inf                      # what an overflowing force would leave behind
     info = sim.step()

@@ -45,7 +45,7 @@ def test_a_run_whose_recording_was_cut_says_so(monkeypatch):
     sim = FoilSimulation(points, p)
     assert budget.MIN_FITTED_FRAMES <= sim.memory.max_frames < 200
     for _ in sim.steps():
-        assert len(sim._frames) <= sim.memory.max_frames + 1
+        assert len(sim.recorder.frames) <= sim.memory.max_frames + 1
     result = sim.result()
     assert f"recorded at most {sim.memory.max_frames} frames" in result.message
 
@@ -85,10 +85,10 @@ def test_the_frame_count_and_stride_bound_the_recorder():
     held = 0
     while not sim.done:
         sim.step()
-        held = max(held, len(sim._frames))
+        held = max(held, len(sim.recorder.frames))
     assert sim.iteration == p.max_iterations     # the longest run the estimate allows for
     frames, stride = budget.recorded_frames(p)
-    assert held <= frames and sim._stride == stride
+    assert held <= frames and sim.recorder.stride == stride
 
 
 def test_a_real_run_stays_within_its_estimate():

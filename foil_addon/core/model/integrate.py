@@ -9,6 +9,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from ..geometry.vectors import norms
+
 
 def explicit_euler(v: np.ndarray, force: np.ndarray, free: np.ndarray, mass: float, damping: float,
                    dt: float) -> np.ndarray:
@@ -67,3 +69,9 @@ def block_cg(matrix: sp.csr_matrix, shift: float, rhs: np.ndarray, free: np.ndar
         p = z + (rz_new / np.maximum(rz, 1e-300)) * p
         rz = rz_new
     return x
+
+
+def clip_rows(d: np.ndarray, cap: float) -> np.ndarray:
+    """Scale rows of ``d`` longer than ``cap`` down to ``cap``: no vertex jumps past a contact."""
+    length = norms(d)
+    return d * np.minimum(1.0, cap / np.maximum(length, 1e-300))[:, None]
