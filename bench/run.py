@@ -28,15 +28,10 @@ import subprocess
 import sys
 import time
 
+import numpy as np
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
-for _p in (ROOT, HERE):
-    if _p not in sys.path:
-        sys.path.insert(0, _p)
-
-import _paths  # noqa: E402,F401  (foil_addon.core without the Blender side)
-
-import numpy as np  # noqa: E402
 
 import cases as cases_mod  # noqa: E402  (bench/cases.py)
 from clock import Clock  # noqa: E402
@@ -95,10 +90,11 @@ def make_cloud(spec, n, noise, seed):
 # -- one method on one cloud ----------------------------------------------------------------------------
 
 def thread_env(threads: int) -> dict:
-    """Environment that holds OpenMP, OpenBLAS and MKL to ``threads`` threads."""
+    """Environment that holds OpenMP, OpenBLAS and MKL to ``threads`` threads, and imports the
+    core from this tree (whichever checkout the peers' venv has installed)."""
     n = str(threads)
     return dict(os.environ, PYTHONUNBUFFERED="1", OMP_NUM_THREADS=n, OPENBLAS_NUM_THREADS=n,
-                MKL_NUM_THREADS=n, NUMEXPR_NUM_THREADS=n)
+                MKL_NUM_THREADS=n, NUMEXPR_NUM_THREADS=n, PYTHONPATH=ROOT)
 
 
 def _run_logged(cmd, log_path, env, timeout):

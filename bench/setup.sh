@@ -31,6 +31,8 @@ echo '*' > "$VENV/.gitignore"
 
 echo "bench/setup.sh: installing $(basename "$REQ") into $VENV"
 "$VENV/bin/python" -m pip install --disable-pip-version-check -q -r "$REQ"
+# The core from this tree, editable, without its dependencies (the peers' numpy stays).
+"$VENV/bin/python" -m pip install --disable-pip-version-check -q --no-deps -e "$ROOT"
 
 if [ "$MODE" = full ]; then
   if [ "$("$VENV/bin/python" -c "import ctypes.util; print(ctypes.util.find_library('usb-1.0') or '')")" = "" ]; then

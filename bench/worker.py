@@ -23,15 +23,7 @@ import sys
 import time
 import traceback
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(HERE)
-for p in (ROOT, HERE):
-    if p not in sys.path:
-        sys.path.insert(0, p)
-
-import _paths  # noqa: E402,F401  (foil_addon.core without the Blender side)
-
-import numpy as np  # noqa: E402
+import numpy as np
 
 IMPORTS = {
     "foil": "foil_addon.core",

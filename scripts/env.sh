@@ -18,4 +18,9 @@ if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
   "$VENV/bin/python" -m pip install --quiet -r "$ROOT/requirements.txt"
   echo "$want" > "$stamp"
 fi
+# The project itself, editable (foil_addon and foil_testkit importable from anywhere).
+if ! "$VENV/bin/python" -c "import foil_testkit" >/dev/null 2>&1 || \
+   [ "$("$VENV/bin/python" -c "import foil_addon, os; print(os.path.dirname(os.path.dirname(foil_addon.__file__)))" 2>/dev/null)" != "$ROOT" ]; then
+  "$VENV/bin/python" -m pip install --quiet --no-deps -e "$ROOT"
+fi
 export FOIL_PY="$VENV/bin/python"

@@ -14,9 +14,6 @@ def addon():
     """The add-on registered from the source tree; unregistered at the end (the bpy module hangs
     on exit while an operator class that has run is still registered)."""
     import foil_addon
-    assert hasattr(foil_addon, "register"), (
-        "foil_addon is the bare package of bench/_paths, imported earlier in this session: "
-        "a test must not import bench/run.py or bench/worker.py")
     foil_addon.register()
     yield foil_addon
     foil_addon.unregister()

@@ -15,11 +15,11 @@ if BENCH not in sys.path:
 import metrics  # noqa: E402
 from measuring import MetricsServers  # noqa: E402
 
+from run import thread_env  # noqa: E402
+
 from foil_testkit.testshapes import icosphere  # noqa: E402
 
-# Not bench/run.py's thread_env: importing run.py registers a bare foil_addon package (_paths),
-# and the Blender tests in the same session would get it instead of the add-on.
-ONE_THREAD = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
+ONE_THREAD = thread_env(1)
 
 
 def _saved(tmp_path, name, V, F, points):
