@@ -21,7 +21,9 @@ from .testshapes import dented_box, icosphere, l_polygon, prism_mesh, star_polyg
 
 
 @dataclass(frozen=True)
-class Cloud:
+class SampledCloud:
+    """Points sampled from a known surface: what the tests and the benchmark wrap and score."""
+
     points: np.ndarray
     """(n, 3) float64 samples."""
     true_vertices: np.ndarray
@@ -37,49 +39,49 @@ class Cloud:
         return len(self.points)
 
 
-def paper_box(half_width: float = 1.0) -> Cloud:
+def paper_box(half_width: float = 1.0) -> SampledCloud:
     """The paper's 12-point box: 8 corners and the 4 side-face centres moved in to 85%.
 
     The true surface is the box with each side face dented into a pyramid towards its point.
     """
     V, F = dented_box(half_width, dent=0.85)
-    return Cloud(V.copy(), V, F, "paper_box")
+    return SampledCloud(V.copy(), V, F, "paper_box")
 
 
-def paper_four_points(half_width: float = 1.0) -> Cloud:
+def paper_four_points(half_width: float = 1.0) -> SampledCloud:
     """The 4 coplanar dent points of ``paper_box`` alone; their true surface is a flat rhombus
     (two triangles, open), which a closed wrap can only approach as a doubled sheet."""
     P = dented_box(half_width, dent=0.85)[0][8:]  # +x, -x, +y, -y
     F = np.array([[0, 2, 1], [0, 1, 3]], dtype=np.int64)
-    return Cloud(P.copy(), P, F, "paper_four_points")
+    return SampledCloud(P.copy(), P, F, "paper_four_points")
 
 
-def _sampled(V, F, n, seed, name) -> Cloud:
-    return Cloud(sample_surface(V, F, n, np.random.default_rng(seed)), V, F, name)
+def _sampled(V, F, n, seed, name) -> SampledCloud:
+    return SampledCloud(sample_surface(V, F, n, np.random.default_rng(seed)), V, F, name)
 
 
-def sphere(n: int = 2000, seed: int = 0, radius: float = 1.0) -> Cloud:
+def sphere(n: int = 2000, seed: int = 0, radius: float = 1.0) -> SampledCloud:
     """Uniform on the exact sphere (normalised Gaussians); truth: a 20480-face icosphere."""
     rng = np.random.default_rng(seed)
     P = rng.normal(size=(n, 3))
     P *= radius / np.linalg.norm(P, axis=1, keepdims=True)
     V, F = icosphere(5, radius)
-    return Cloud(P, V, F, "sphere")
+    return SampledCloud(P, V, F, "sphere")
 
 
-def l_prism(n: int = 2000, seed: int = 0) -> Cloud:
+def l_prism(n: int = 2000, seed: int = 0) -> SampledCloud:
     """L-shaped prism (non-convex, 2 x 2 x 1 minus a quarter), sampled on its exact faces."""
     V, F = prism_mesh(l_polygon(), height=1.0, centre=(-0.25, -0.25))
     return _sampled(V, F, n, seed, "l_prism")
 
 
-def star_prism(n: int = 2000, seed: int = 0, inner: float = 0.5) -> Cloud:
+def star_prism(n: int = 2000, seed: int = 0, inner: float = 0.5) -> SampledCloud:
     """Five-pointed star (outer radius 1, inner ``inner``) extruded to height 0.5."""
     V, F = prism_mesh(star_polygon(5, 1.0, inner), height=0.5, centre=(0.0, 0.0))
     return _sampled(V, F, n, seed, "star_prism")
 
 
-def torus(n: int = 3000, seed: int = 0, major: float = 1.0, minor: float = 0.35) -> Cloud:
+def torus(n: int = 3000, seed: int = 0, major: float = 1.0, minor: float = 0.35) -> SampledCloud:
     """Uniform on the exact torus (rejection on the area element); truth: a fine grid mesh."""
     rng = np.random.default_rng(seed)
     out = np.zeros((0, 2))
@@ -91,10 +93,10 @@ def torus(n: int = 3000, seed: int = 0, major: float = 1.0, minor: float = 0.35)
     ring = major + minor * np.cos(v)
     P = np.stack([ring * np.cos(u), ring * np.sin(u), minor * np.sin(v)], axis=1)
     V, F = torus_mesh(major, minor, 192, 64)
-    return Cloud(P, V, F, "torus")
+    return SampledCloud(P, V, F, "torus")
 
 
-def from_mesh(V, F, n: int, seed: int = 0, noise: float = 0.0, name: str = "mesh") -> Cloud:
+def from_mesh(V, F, n: int, seed: int = 0, noise: float = 0.0, name: str = "mesh") -> SampledCloud:
     """Area-uniform samples of a mesh plus Gaussian noise of sigma = noise * bbox diagonal."""
     V = np.asarray(V, dtype=np.float64)
     F = np.asarray(F, dtype=np.int64)
@@ -102,7 +104,7 @@ def from_mesh(V, F, n: int, seed: int = 0, noise: float = 0.0, name: str = "mesh
     P = sample_surface(V, F, n, rng)
     if noise:
         P = P + rng.normal(scale=noise * bbox_diagonal(V), size=P.shape)
-    return Cloud(P, V, F, name)
+    return SampledCloud(P, V, F, name)
 
 
 def merge_coincident(V, F):
@@ -124,7 +126,7 @@ def model_path(name: str) -> Path:
     return models_dir() / f"{name}.obj"
 
 
-def load_model(name: str, n: int = 5000, seed: int = 0, noise: float = 0.0) -> Cloud:
+def load_model(name: str, n: int = 5000, seed: int = 0, noise: float = 0.0) -> SampledCloud:
     """Sample ../shared/models/<name>.obj (welded); FileNotFoundError if it is not there."""
     path = model_path(name)
     if not path.is_file():

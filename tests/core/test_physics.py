@@ -7,7 +7,8 @@ from scipy.sparse.csgraph import shortest_path
 
 from foil_addon.core.model import forces, integrate
 from foil_addon.core.constraints.contact import tangential_smoothing
-from foil_addon.core.geometry.mesh import (Topology, enclosed_volume, subdivide_midpoint, unique_edges,
+from foil_addon.core.geometry.topology import unique_edges
+from foil_addon.core.geometry.mesh import (Topology, enclosed_volume, subdivide_midpoint,
                                   vertex_normals)
 from foil_addon.core.model.sphere import fibonacci_sphere, initial_foil
 from foil_addon.core.geometry.topology import edge_topology
@@ -162,12 +163,12 @@ def test_midpoint_subdivision_operator_reproduces_the_refined_mesh():
     faces, prolong = subdivide_midpoint(topo.faces, len(x))
     fine = prolong @ x
     assert len(faces) == 4 * len(topo.faces)
-    assert fine.shape == (len(x) + len(unique_edges(topo.faces)), 3)
+    assert fine.shape == (len(x) + len(unique_edges(topo.faces)[0]), 3)
     np.testing.assert_array_equal(fine[: len(x)], x)
     top = edge_topology(faces)
     assert top.valid_closed_manifold and top.genus == 0
     # Every new vertex is the midpoint of an original edge.
-    edges = unique_edges(topo.faces)
+    edges = unique_edges(topo.faces)[0]
     np.testing.assert_allclose(fine[len(x):], 0.5 * (x[edges[:, 0]] + x[edges[:, 1]]))
     assert enclosed_volume(fine, faces) == pytest.approx(enclosed_volume(x, topo.faces))
 

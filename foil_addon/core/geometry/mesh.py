@@ -10,14 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+from .topology import unique_edges
 from .vectors import cross, norms
-
-
-def unique_edges(faces: np.ndarray) -> np.ndarray:
-    """(e, 2) sorted vertex pairs of the undirected edges of a triangle mesh."""
-    pairs = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    pairs.sort(axis=1)
-    return np.unique(pairs, axis=0)
 
 
 @dataclass(frozen=True)
@@ -35,7 +29,7 @@ class Topology:
     @classmethod
     def from_faces(cls, faces: np.ndarray, n_vertices: int) -> "Topology":
         faces = np.ascontiguousarray(faces, dtype=np.int64)
-        edges = unique_edges(faces)
+        edges = unique_edges(faces)[0]
         e = len(edges)
         rows = np.concatenate([edges[:, 0], edges[:, 1]])
         cols = np.concatenate([np.arange(e), np.arange(e)])
@@ -131,7 +125,7 @@ def subdivide_midpoint(faces: np.ndarray, n_vertices: int) -> tuple[np.ndarray, 
     midpoint subdivision is linear, ``P`` maps every earlier state exactly onto the refined topology,
     which is how the whole recorded history ends up on the final mesh.
     """
-    edges = unique_edges(faces)
+    edges = unique_edges(faces)[0]
     e = len(edges)
     key = edges[:, 0] * n_vertices + edges[:, 1]
     order = np.argsort(key)
