@@ -23,6 +23,9 @@ The parameter choices below are the benchmark's, stated in BENCHMARKS.md:
   Poisson at depth 8; ball pivoting with ball radius 2 times the spacing.
 * SciPy ConvexHull (Qhull), triangles oriented outward.
 * The foil: ``foil_addon.core.wrap`` with default ``FoilParams`` (``target_vertices`` for the scaling run).
+* Blender's own tools (Geometry Nodes Points to Volume -> Volume to Mesh, the Shrinkwrap modifier on an
+  icosphere, the Blender 5 SDF grid nodes): bench/blender_methods.py, which says which settings an
+  artist would choose and why. They run in the project's Python, which has ``bpy`` (``runtime``).
 """
 
 from __future__ import annotations
@@ -33,6 +36,10 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+
+
+class Unavailable(RuntimeError):
+    """The method does not exist in the installed version (a row 'not run', not a failure)."""
 
 
 @dataclass
@@ -53,6 +60,9 @@ class Method:
     package: str
     """The distribution that provides it (for the version list and the 'failed: not installed' reason)."""
     func: object
+    runtime: str = "peers"
+    """Which Python runs it: 'peers' (.venv-bench, run.py --python) or 'project' (the one with bpy,
+    run.py --project-python)."""
 
 
 def _faces_array(faces) -> np.ndarray:
@@ -295,6 +305,26 @@ def pymeshlab_ball_pivoting(points, ctx):
     return MethodOutput(v, f, core, conv + time.perf_counter() - t2, {"ball_radius": radius})
 
 
+# -- Blender (bench/blender_methods.py, imported only where bpy is) -------------------------------------
+
+def blender_points_to_volume(points, ctx):
+    from blender_methods import points_to_volume
+
+    return points_to_volume(points, ctx)
+
+
+def blender_shrinkwrap(points, ctx):
+    from blender_methods import shrinkwrap
+
+    return shrinkwrap(points, ctx)
+
+
+def blender_sdf_grid(points, ctx):
+    from blender_methods import sdf_grid
+
+    return sdf_grid(points, ctx)
+
+
 METHODS = {m.name: m for m in (
     Method("foil", "Foil (this project)", "foil_addon", foil),
     Method("cgal_wrap_2x", "CGAL alpha wrap, alpha=2d", "cgal", cgal_alpha_wrap_2x),
@@ -305,4 +335,10 @@ METHODS = {m.name: m for m in (
     Method("pml_poisson", "PyMeshLab screened Poisson (depth 8)", "pymeshlab", pymeshlab_poisson),
     Method("pml_bpa", "PyMeshLab ball pivoting", "pymeshlab", pymeshlab_ball_pivoting),
     Method("hull", "SciPy ConvexHull (floor)", "scipy", convex_hull),
+    Method("gn_volume", "Blender GN Points to Volume -> Volume to Mesh", "bpy", blender_points_to_volume,
+           "project"),
+    Method("shrinkwrap", "Blender Shrinkwrap (Nearest Vertex) on an icosphere", "bpy", blender_shrinkwrap,
+           "project"),
+    Method("gn_sdf", "Blender 5 GN Points to SDF Grid -> Grid to Mesh", "bpy", blender_sdf_grid,
+           "project"),
 )}

@@ -92,6 +92,9 @@ def measure(V, F, points, truth, diag, progress=None) -> dict:
                 "nonmanifold_vertices": int(t.nonmanifold_vertices),
                 "degenerate_faces": int(t.degenerate_faces)}
 
+    def parts():
+        return closed_parts(F)
+
     def angles():
         if empty:
             return {"min_angle_min": None, "min_angle_p5": None, "min_angle_mean": None}
@@ -137,12 +140,43 @@ def measure(V, F, points, truth, diag, progress=None) -> dict:
         return {"chamfer": _unit(chamfer, diag), "hausdorff": _unit(hausdorff, diag)}
 
     group("topology", topology)
+    group("parts", parts)
     group("angles", angles)
     group("distance", distances)
     group("enclosure", enclosure)
     group("truth", to_truth)
     group("intersections", intersections)  # last: the costliest on large meshes
     return out
+
+
+def closed_parts(F) -> dict:
+    """The components that are closed 2-manifolds, and their handles: Euler characteristic
+    V - E + F = 2 - 2g per closed component (tests/bench/test_metrics_parts.py).
+
+    ``edge_topology`` gives a genus only when the whole mesh is closed; a volume mesh with one open
+    sliver still has its closed shells counted here."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
+    if not len(F):
+        return {"closed_components": 0, "closed_genus": 0}
+    edges, edge_of, counts = core_function("unique_edges")(F)
+    n = int(F.max()) + 1
+    graph = coo_matrix((np.ones(len(edges), np.int8), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    _, label = connected_components(graph, directed=False)
+    face_comp = label[F[:, 0]]
+    n_comp = int(label.max()) + 1
+    faces = np.bincount(face_comp, minlength=n_comp)
+    edge_comp = label[edges[:, 0]]
+    n_edges = np.bincount(edge_comp, minlength=n_comp)
+    bad = np.bincount(edge_comp[counts != 2], minlength=n_comp)
+    used = np.unique(F)
+    verts = np.bincount(label[used], minlength=n_comp)
+    closed = (faces > 0) & (bad == 0)
+    euler = verts - n_edges + faces
+    genus = (2 - euler[closed]) // 2
+    return {"closed_components": int(np.count_nonzero(closed)), "closed_genus": int(genus.sum())}
 
 
 def _chamfer_hausdorff_values(res):

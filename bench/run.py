@@ -7,7 +7,8 @@
 
 What it does: builds the clouds listed in bench/cases.py (fixed seed) with foil_testkit.clouds;
 times each method on each cloud in its own worker process (bench/worker.py, run with the peers' Python
-from .venv-bench: its peak memory is its own, a crash or a missing package is one row), one at a time
+from .venv-bench, or for Blender's tools the project's Python with bpy: its peak memory is its own, a
+crash or a missing package is one row), one at a time
 and within the budgets of bench/cases.py; then measures every mesh (bench/metrics.py, on
 foil_addon.core.geometry.quality), two at a time; then the foil's scaling series. It writes OUT/results.json and
 OUT/results.csv, then the report (bench/report.py): BENCHMARKS.md, bench/summary.md and
@@ -36,9 +37,10 @@ ROOT = os.path.dirname(HERE)
 import cases as cases_mod  # noqa: E402  (bench/cases.py)
 from clock import Clock  # noqa: E402
 from measuring import MetricsServers  # noqa: E402
+from methods import METHODS  # noqa: E402
 
 DEFAULT_VENV = os.path.join(ROOT, ".venv-bench")
-PACKAGES = ("numpy", "scipy", "matplotlib", "cgal", "open3d", "pymeshlab")
+PACKAGES = ("numpy", "scipy", "matplotlib", "cgal", "open3d", "pymeshlab", "bpy")
 
 
 def log(msg: str) -> None:
@@ -146,7 +148,7 @@ def run_worker(python, method, cloud_path, out_prefix, timeout, target_vertices=
             if nominal_timeout and timeout < nominal_timeout - 0.5:
                 rec["reason"] += (f" (cut from {nominal_timeout:.0f} s to leave the later runs of its "
                                   "budget slot their share)")
-    elif status not in ("ok", "failed"):
+    elif status not in ("ok", "failed", "not run"):
         rec["status"] = "failed"
         tail = ""
         try:
@@ -167,7 +169,22 @@ def run_worker(python, method, cloud_path, out_prefix, timeout, target_vertices=
 
 # -- machine and versions -------------------------------------------------------------------------------
 
-def machine_info(peer_python) -> dict:
+def package_versions(python) -> dict:
+    """The versions of PACKAGES that ``python`` imports ('not installed' for the others)."""
+    code = ("import json, platform, importlib.metadata as m\n"
+            "v = {'python': platform.python_version()}\n"
+            f"for p in {PACKAGES!r}:\n"
+            "    try: v[p] = m.version(p)\n"
+            "    except Exception: v[p] = 'not installed'\n"
+            "print(json.dumps(v))")
+    try:
+        res = subprocess.run([python, "-c", code], capture_output=True, text=True, timeout=60)
+        return json.loads(res.stdout.strip().splitlines()[-1])
+    except Exception as exc:  # noqa: BLE001
+        return {"error": str(exc)}
+
+
+def machine_info(peer_python, project_python) -> dict:
     info = {"platform": platform.platform(), "python": platform.python_version(),
             "cores": os.cpu_count()}
     try:
@@ -185,18 +202,10 @@ def machine_info(peer_python) -> dict:
                     info["ram_gib"] = round(int(line.split()[1]) / 2**20, 1)
     except OSError:
         pass
-    code = ("import json, platform, importlib.metadata as m\n"
-            "v = {'python': platform.python_version()}\n"
-            f"for p in {PACKAGES!r}:\n"
-            "    try: v[p] = m.version(p)\n"
-            "    except Exception: v[p] = 'not installed'\n"
-            "print(json.dumps(v))")
-    try:
-        res = subprocess.run([peer_python, "-c", code], capture_output=True, text=True, timeout=60)
-        info["worker_versions"] = json.loads(res.stdout.strip().splitlines()[-1])
-    except Exception as exc:  # noqa: BLE001
-        info["worker_versions"] = {"error": str(exc)}
+    info["worker_versions"] = package_versions(peer_python)
     info["worker_python"] = peer_python
+    info["project_versions"] = package_versions(project_python)
+    info["project_python"] = project_python
     try:
         commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"],
                                 capture_output=True, text=True, timeout=10).stdout.strip()
@@ -300,6 +309,8 @@ def main(argv=None) -> int:
                          "for the default run, OUT for --quick and --all)")
     ap.add_argument("--python", default=None,
                     help="interpreter for the workers (default .venv-bench/bin/python if present)")
+    ap.add_argument("--project-python", default=None,
+                    help="interpreter for Blender's tools, with bpy (default: the one running this)")
     ap.add_argument("--methods", default=None, help="comma-separated subset of methods")
     ap.add_argument("--clouds", default=None, help="comma-separated subset of clouds")
     ap.add_argument("--tiers", default=None,
@@ -325,6 +336,8 @@ def main(argv=None) -> int:
     python = args.python or (os.path.join(DEFAULT_VENV, "bin", "python")
                              if os.path.exists(os.path.join(DEFAULT_VENV, "bin", "python"))
                              else sys.executable)
+    project_python = args.project_python or sys.executable
+    pythons = {"peers": python, "project": project_python}
     os.makedirs(os.path.join(out, "clouds"), exist_ok=True)
     os.makedirs(os.path.join(out, "runs"), exist_ok=True)
 
@@ -332,7 +345,7 @@ def main(argv=None) -> int:
                                               (sys.argv[1:] if argv is None else argv))
     clock = Clock(cases_mod.tier_budgets(mode))
     log(f"foil bench: {mode} run, workers on {python}, results in {out}")
-    machine = machine_info(python)
+    machine = machine_info(python, project_python)
 
     selected_methods = set(args.methods.split(",")) if args.methods else None
     selected_clouds = set(args.clouds.split(",")) if args.clouds else None
@@ -342,6 +355,7 @@ def main(argv=None) -> int:
                  and (selected_tiers is None or c.tier.split("/")[0] in selected_tiers)]
 
     rows: list[dict] = []
+    unavailable: dict = {}   # method -> why, once a worker has said it does not exist here
     to_measure: list[tuple] = []
     skipped: list[dict] = []
     cloud_info: dict = {}
@@ -392,18 +406,25 @@ def main(argv=None) -> int:
                 continue
             runs_left = slot_runs.get(case.tier, 1)
             slot_runs[case.tier] = runs_left - 1
+            if method in unavailable:
+                rows.append({**base, "method": method, "status": "not run", "reason": unavailable[method]})
+                continue
             if not clock.can_start(case.tier):
                 rows.append({**base, "method": method, "status": "not run", "reason": not_run(case.tier)})
                 continue
             prefix = os.path.join(out, "runs", f"{case.key}--{method}")
             limit = cases_mod.timeout(case.n, mode)
             started = clock.elapsed()
-            rec = run_worker(python, method, path, prefix, clock.limit(limit, case.tier, runs_left),
+            runtime = METHODS[method].runtime if method in METHODS else "peers"
+            rec = run_worker(pythons[runtime], method, path, prefix,
+                             clock.limit(limit, case.tier, runs_left),
                              metrics=False,
                              threads=args.threads, nominal_timeout=limit)
             clock.took(case.tier, clock.elapsed() - started)
             rec.update(base)
             rows.append(rec)
+            if rec.get("status") == "not run" and str(rec.get("reason")).startswith("unavailable"):
+                unavailable[method] = rec["reason"]
             if rec.get("status") == "ok":
                 to_measure.append((rec, method, path, prefix, limit))
             what = (f"{rec.get('time_s', 0):8.2f} s  {rec.get('faces', '-')} faces"

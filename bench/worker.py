@@ -35,6 +35,9 @@ IMPORTS = {
     "o3d_alpha": "open3d",
     "pml_poisson": "pymeshlab",
     "pml_bpa": "pymeshlab",
+    "gn_volume": "bpy",
+    "shrinkwrap": "bpy",
+    "gn_sdf": "bpy",
 }
 
 
@@ -184,6 +187,9 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     try:
         out = methods.METHODS[args.method].func(points, ctx)
+    except methods.Unavailable as exc:      # not in this version of the library: not a failure
+        rec.update(status="not run", phase="method", reason=str(exc))
+        return 0
     except BaseException as exc:  # noqa: BLE001
         rec.update(status="failed", phase="method", reason=short_reason(exc),
                    wall_s=time.perf_counter() - t0, peak_kib=peak_kib(),
