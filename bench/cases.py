@@ -10,7 +10,7 @@ default run it should also appear in). Sources:
   area-uniformly; skipped with a message where the file is absent.
 
 Noise is Gaussian with a standard deviation (per coordinate) of the given fraction of the true surface's
-bounding-box diagonal, drawn with a fixed seed after sampling (bench/run.py ``make_cloud``).
+bounding-box diagonal, drawn with a fixed seed after sampling (bench/sampling.py ``make_cloud``).
 
 Three modes:
 
@@ -47,14 +47,15 @@ CLOUDS = [
     CloudSpec("l_prism", "analytic:l_prism", tags=("20k",)),
     CloudSpec("star_prism", "analytic:star_prism", tags=("20k",)),
     CloudSpec("torus", "analytic:torus", tags=("2k-noisy", "20k")),
-    CloudSpec("bunny", "model:stanford-bunny", tags=("2k-noisy", "20k", "200k")),
+    CloudSpec("bunny", "model:stanford-bunny", tags=("2k-noisy", "20k", "20k-blender", "200k")),
     CloudSpec("spot", "model:spot", tags=("20k-models",)),
     CloudSpec("fandisk", "model:fandisk", tags=("2k-noisy", "20k")),
     CloudSpec("suzanne", "model:suzanne", tags=("20k-models",)),
 ]
 
 ALL_METHODS = ("foil", "cgal_wrap_2x", "cgal_wrap_4x", "o3d_poisson", "o3d_bpa", "o3d_alpha",
-               "pml_poisson", "pml_bpa", "hull")
+               "pml_poisson", "pml_bpa", "hull", "gn_volume", "shrinkwrap", "gn_sdf")
+BLENDER = ("gn_volume", "shrinkwrap", "gn_sdf")  # what artists use instead (bench/blender_methods.py)
 
 
 @dataclass(frozen=True)
@@ -92,15 +93,22 @@ class Tier:
 # The foil on the 200k bunny (about 10 minutes alone) and its scaling series (about 7 minutes) cannot
 # fit: they run with --all (the series alone: report.SCALING_COMMAND), and the default run gives their time to the foil's 20k clouds (40-90 s
 # each), so that the 20k comparison covers every cloud.
+# Blender's tools take about 1.3 s a run at 2k (0.9 s of it importing bpy), 2-3 s at 20k; the SDF
+# grid nodes, unavailable before Blender 5, cost one process start in all. Their figures are the
+# costly part: per 2k mesh about 10 s (Points to Volume, 51,620 triangles on the bunny) and 20 s
+# (Shrinkwrap: 30,802 self-intersecting pairs to find), per 20k mesh 56 s and 143 s; so they run on
+# every clean 2k cloud and the 20k bunny, and the figures' budget grew by 250 s.
 TIERS = (
-    Tier("2k", 2_000, 0.0, ALL_METHODS, 130, 180),
-    Tier("2k-noisy", 2_000, 0.005, ALL_METHODS, 50, 50, tag="2k-noisy"),
+    Tier("2k", 2_000, 0.0, ALL_METHODS, 155, 180),
+    Tier("2k-noisy", 2_000, 0.005, tuple(m for m in ALL_METHODS if m not in BLENDER), 50, 50,
+         tag="2k-noisy"),
     Tier("20k", 20_000, 0.0, ("foil", "cgal_wrap_2x", "cgal_wrap_4x", "o3d_poisson", "o3d_bpa", "hull"),
          240, 420, tag="20k"),
     Tier("20k-models", 20_000, 0.0, ("foil", "cgal_wrap_4x"), 15, 160, tag="20k-models"),
+    Tier("20k-blender", 20_000, 0.0, BLENDER, 20, 0, tag="20k-blender"),
     Tier("200k", 200_000, 0.0, ("hull", "cgal_wrap_4x", "o3d_poisson"), 120, 0, tag="200k"),
 )
-METRICS_BUDGET_S = 400  # the figures of every mesh, two at a time (untimed), after the timed runs
+METRICS_BUDGET_S = 650  # the figures of every mesh, two at a time (untimed), after the timed runs
 
 # Foil scaling: final vertex counts (FoilParams(target_vertices=...)) on one cloud, time and memory only.
 SCALING = {"tag": "scaling", "n": 200_000, "targets": (10_000, 40_000, 160_000), "budget_s": 0,
@@ -155,7 +163,7 @@ def cloud(name: str) -> CloudSpec:
 
 
 # Run order of the peers within a case, cheapest first, so a budget cut drops the fewest rows.
-RUN_ORDER = ("hull", "cgal_wrap_4x", "pml_bpa", "o3d_alpha", "o3d_bpa", "cgal_wrap_2x", "pml_poisson",
+RUN_ORDER = ("hull", "gn_sdf", "shrinkwrap", "gn_volume", "cgal_wrap_4x", "pml_bpa", "o3d_alpha", "o3d_bpa", "cgal_wrap_2x", "pml_poisson",
              "o3d_poisson")
 
 

@@ -19,10 +19,8 @@ bench/figures/time_vs_points.png for the default run; the same three files insid
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import os
-import platform
 import shlex
 import signal
 import subprocess
@@ -37,56 +35,16 @@ ROOT = os.path.dirname(HERE)
 import cases as cases_mod  # noqa: E402  (bench/cases.py)
 from clock import Clock  # noqa: E402
 from measuring import MetricsServers  # noqa: E402
+from machine import machine_info  # noqa: E402
 from methods import METHODS  # noqa: E402
+from results_csv import write_csv  # noqa: E402
+from sampling import make_cloud  # noqa: E402
 
 DEFAULT_VENV = os.path.join(ROOT, ".venv-bench")
-PACKAGES = ("numpy", "scipy", "matplotlib", "cgal", "open3d", "pymeshlab", "bpy")
 
 
 def log(msg: str) -> None:
     print(msg, flush=True)
-
-
-# -- clouds ---------------------------------------------------------------------------------------------
-
-def _clouds_module():
-    """foil_testkit.clouds; BENCH_CLOUDS_MODULE names a stand-in module (for testing the harness)."""
-    import importlib
-
-    return importlib.import_module(os.environ.get("BENCH_CLOUDS_MODULE", "foil_testkit.clouds"))
-
-
-def make_cloud(spec, n, noise, seed):
-    """Build one cloud with foil_testkit.clouds; returns a dict of arrays, or raises.
-
-    Noise is added here, the same way for every source: Gaussian, sigma = ``noise`` times the bounding-box
-    diagonal of the true surface, from its own seed. ``diag`` (what every distance is divided by) is that
-    diagonal too, so clean and noisy rows compare.
-    """
-    clouds = _clouds_module()
-    kind, _, name = spec.source.partition(":")
-    if kind == "analytic":
-        fn = getattr(clouds, name)
-        cloud = fn() if spec.fixed else fn(n=n, seed=seed)
-    elif kind == "model":
-        path = clouds.model_path(name)
-        if not os.path.isfile(path):
-            raise FileNotFoundError(f"skipped: {path} is absent (../shared/models)")
-        cloud = clouds.load_model(name, n=n, seed=seed)
-    else:
-        raise ValueError(f"unknown cloud source {spec.source!r}")
-    points = np.asarray(cloud.points, dtype=np.float64).reshape(-1, 3)
-    tv = np.asarray(cloud.true_vertices, np.float64).reshape(-1, 3)
-    tf = np.asarray(cloud.true_faces, np.int64).reshape(-1, 3)
-    ref = tv if len(tv) else points
-    diag = float(np.linalg.norm(ref.max(axis=0) - ref.min(axis=0)))
-    if noise:
-        rng = np.random.default_rng(seed + 1_000_003)
-        points = points + rng.normal(scale=noise * diag, size=points.shape)
-    return {
-        "points": points, "true_vertices": tv, "true_faces": tf,
-        "spacing": float(clouds.mean_spacing(points)), "diag": diag, "n": len(points), "noise": noise,
-    }
 
 
 # -- one method on one cloud ----------------------------------------------------------------------------
@@ -165,88 +123,6 @@ def run_worker(python, method, cloud_path, out_prefix, timeout, target_vertices=
         rec["metrics_status"] = f"crashed during metrics ({signal.Signals(sig).name if sig else proc.returncode})"
     rec.pop("traceback", None)
     return rec
-
-
-# -- machine and versions -------------------------------------------------------------------------------
-
-def package_versions(python) -> dict:
-    """The versions of PACKAGES that ``python`` imports ('not installed' for the others)."""
-    code = ("import json, platform, importlib.metadata as m\n"
-            "v = {'python': platform.python_version()}\n"
-            f"for p in {PACKAGES!r}:\n"
-            "    try: v[p] = m.version(p)\n"
-            "    except Exception: v[p] = 'not installed'\n"
-            "print(json.dumps(v))")
-    try:
-        res = subprocess.run([python, "-c", code], capture_output=True, text=True, timeout=60)
-        return json.loads(res.stdout.strip().splitlines()[-1])
-    except Exception as exc:  # noqa: BLE001
-        return {"error": str(exc)}
-
-
-def machine_info(peer_python, project_python) -> dict:
-    info = {"platform": platform.platform(), "python": platform.python_version(),
-            "cores": os.cpu_count()}
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    info["cpu"] = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    try:
-        with open("/proc/meminfo") as fh:
-            for line in fh:
-                if line.startswith("MemTotal"):
-                    info["ram_gib"] = round(int(line.split()[1]) / 2**20, 1)
-    except OSError:
-        pass
-    info["worker_versions"] = package_versions(peer_python)
-    info["worker_python"] = peer_python
-    info["project_versions"] = package_versions(project_python)
-    info["project_python"] = project_python
-    try:
-        commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"],
-                                capture_output=True, text=True, timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "-C", ROOT, "status", "--porcelain", "--", "foil_addon"],
-                               capture_output=True, text=True, timeout=10).stdout.strip()
-        info["commit"] = (commit or "none") + (" + uncommitted changes in foil_addon/" if dirty else "")
-    except Exception:  # noqa: BLE001
-        info["commit"] = "unknown"
-    return info
-
-
-# -- results files --------------------------------------------------------------------------------------
-
-CSV_FIELDS = ("case", "cloud", "n", "noise", "method", "status", "reason", "time_s", "convert_s",
-              "import_s", "peak_mib", "peak_increase_mib", "faces", "closed", "edge_manifold",
-              "vertex_manifold", "oriented", "components", "genus", "self_intersections",
-              "enclosed", "on_surface", "point_dist_max", "point_dist_mean", "chamfer", "hausdorff",
-              "min_angle_min", "min_angle_p5", "min_angle_mean", "iterations", "s_per_iteration",
-              "metrics_status")
-
-
-def flat_row(row: dict) -> dict:
-    m = row.get("metrics") or {}
-    extra = row.get("extra") or {}
-    out = {k: row.get(k) for k in ("case", "cloud", "n", "noise", "method", "status", "reason",
-                                   "time_s", "convert_s", "import_s", "metrics_status")}
-    out["peak_mib"] = row["peak_kib"] / 1024 if row.get("peak_kib") else None
-    out["peak_increase_mib"] = (row["peak_increase_kib"] / 1024
-                                if row.get("peak_increase_kib") is not None else None)
-    for k in CSV_FIELDS:
-        if k not in out:
-            out[k] = m.get(k, extra.get(k))
-    return out
-
-
-def write_csv(path, rows):
-    with open(path, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=CSV_FIELDS, extrasaction="ignore")
-        w.writeheader()
-        for r in rows:
-            w.writerow(flat_row(r))
 
 
 # -- main -----------------------------------------------------------------------------------------------
