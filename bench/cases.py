@@ -72,27 +72,18 @@ class Tier:
     """Only clouds carrying this tag (None: every cloud, fixed ones included)."""
 
 
-# The default run. Measured here (one thread each, process start included): the 2k tier's peers took
-# 73 s in all, the 2k-noisy tier's 29 s, the 20k tier's 150-195 s, the 200k tier's 67 s (CGAL 4d about
-# 40 s, Poisson 25 s); the figures then cost about 1 s per 2k mesh, 7 s per 20k mesh and 20-90 s per
-# 200k mesh, two at a time. Budgets: 900 s of timed runs + 400 s of figures (largest clouds first) +
-# a few seconds of reports; a default run took 17 min here with 290 s of figures and 714 s of timed
-# runs, when the foil had 60 s at 2k and 260 s at 20k. With tension-only springs the foil needs
-# more iterations (2k: 3-27 s each, 160 s in all; 20k: 15-109 s, 321 s in a run of 1072 s), so it
-# has 130 s and 350 s now, and a 20k run may take 130 s (the bunny took 109 s).
+# The default run. Within a tier the peers run first (their cost is known), then the foil on the same
+# clouds with its own budget, so a slow foil can neither crowd the peers out nor overrun the run.
+# Measured here (one thread each, process start included): the 2k peers take about 75 s, the 2k-noisy
+# ones 30 s, the 20k ones 150-240 s (slow hours included), the 200k ones 70-110 s; the foil 3-27 s per
+# 2k cloud and 15-135 s per 20k cloud. The figures cost about 1 s per 2k mesh, 7 s per 20k mesh and
+# 20-90 s per 200k mesh, two at a time, largest first.
 # So 20k runs six clouds with one method per family (PyMeshLab's Poisson is the same screened Poisson
-# as Open3D's; alpha shapes and the second ball pivoting are left to 2k), and 200k runs the bunny with
-# the foil, CGAL (alpha 4d: 2d takes over a minute there), Open3D's Poisson and the hull.
-# Within a tier the peers run first (their cost is known), then the foil on the same clouds with its own
-# budget, so a slow foil can neither crowd the peers out nor run past the 20 minutes.
-# The other two models (spot, Suzanne) also run at 20k, with the foil and CGAL 4d only (about 90 s
-# of foil): the core issue's targets are stated for every model at 20,000 points.
-# In two slow hours at 5c7203e (peers 1.1-1.6 times as slow as at a608e38, itself a slow hour) the
-# 20k peers' 190 s left Open3D unrun on the L and star prisms and the 200k tier's 80 s cut CGAL 4d at
-# 45 s: 240 s and 120 s now.
-# The foil on the 200k bunny (about 10 minutes alone) and its scaling series (about 7 minutes) cannot
-# fit: they run with --all (the series alone: report.SCALING_COMMAND), and the default run gives their time to the foil's 20k clouds (40-90 s
-# each), so that the 20k comparison covers every cloud.
+# as Open3D's; alpha shapes and the second ball pivoting stay at 2k), spot and Suzanne with the foil
+# and CGAL 4d only (the core issue's targets are stated for every model at 20,000 points), and 200k
+# the bunny with CGAL (alpha 4d: 2d takes over a minute there), Open3D's Poisson and the hull. The
+# foil on the 200k bunny (about 10 minutes) and its scaling series (about 7) run with --all (the
+# series alone: report.SCALING_COMMAND).
 # Blender's tools take about 1.3 s a run at 2k (0.9 s of it importing bpy), 2-3 s at 20k; the SDF
 # grid nodes, unavailable before Blender 5, cost one process start in all. Their figures are the
 # costly part: per 2k mesh about 10 s (Points to Volume, 51,620 triangles on the bunny) and 20 s

@@ -119,6 +119,8 @@ def machine_block(results) -> str:
         f"- CPU: {m.get('cpu', 'unknown')}, {m.get('cores')} cores visible, "
         f"{m.get('ram_gib', '?')} GiB RAM; {m.get('platform')}",
         f"- Workers: Python {v.get('python', '?')} ({m.get('worker_python')}); {pk}",
+        *([f"- Blender's tools: Python {b.get('python', '?')} ({m.get('project_python')}); "
+           f"bpy {b.get('bpy', '?')}"] if (b := m.get("project_versions")) else []),
         f"- Orchestrator: Python {m.get('python')}; repository commit {m.get('commit')}; "
         f"{(results.get('settings') or {}).get('threads', 1)} thread(s) per method "
         "(OMP/OpenBLAS/MKL_NUM_THREADS and PyMeshLab's own setting)",

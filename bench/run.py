@@ -4,6 +4,8 @@
     .venv/bin/python bench/run.py            # the default comparison, under 20 min on 2 cores
     .venv/bin/python bench/run.py --quick    # CI's subset, under 3 min
     .venv/bin/python bench/run.py --all      # the complete matrix, no budget (hours)
+    .venv/bin/python bench/run.py --methods gn_volume,shrinkwrap,gn_sdf --tiers 20k-blender
+                                             # Blender's tools on the 20k bunny (--project-python)
 
 What it does: builds the clouds listed in bench/cases.py (fixed seed) with foil_testkit.clouds;
 times each method on each cloud in its own worker process (bench/worker.py, run with the peers' Python
@@ -268,7 +270,7 @@ def main(argv=None) -> int:
     # the one before has ended: starting it during that run, to hide its import (process starts
     # and imports are about 110 s of the default run), made the peers' 2k runs up to a fifth
     # slower (Open3D's Poisson, same hour, alternating: 5.3 and 5.0 s against 4.3 and 4.3 s on six
-    # clouds; 0719d19, reverted).
+    # clouds; tried and reverted).
     for case in all_cases:
         path, info = cloud_file(case.cloud, case.n, case.noise)
         base = {"case": case.key, "cloud": case.cloud.name, "n": info.get("n", case.n),
