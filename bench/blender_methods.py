@@ -74,7 +74,8 @@ def _evaluated_triangles(bpy, obj):
 
 
 def _node_modifier(bpy, obj, build):
-    """A Geometry Nodes modifier on ``obj``: ``build(tree, geometry_socket)`` returns the output."""
+    """A Geometry Nodes modifier on ``obj`` (returned): ``build(tree, geometry_socket)`` returns the
+    tree's output socket."""
     tree = bpy.data.node_groups.new("bench", "GeometryNodeTree")
     tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
     tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
@@ -82,13 +83,14 @@ def _node_modifier(bpy, obj, build):
     group_out = tree.nodes.new("NodeGroupOutput")
     tree.links.new(build(tree, group_in.outputs[0]), group_out.inputs[0])
     obj.modifiers.new("bench", "NODES").node_group = tree
+    return obj
 
 
-def _run(points, build_modifier, extra):
+def _run(points, build, extra):
+    """Time the evaluation of the object ``build(bpy, cloud_object)`` returns."""
     t0 = time.perf_counter()
     bpy = _empty_scene()
-    obj = _cloud_object(bpy, points)
-    build_modifier(bpy, obj)
+    obj = build(bpy, _cloud_object(bpy, points))
     convert = time.perf_counter() - t0
     core, V, F = _evaluated_triangles(bpy, obj)
     t1 = time.perf_counter()
@@ -172,20 +174,13 @@ def shrinkwrap(points, ctx, mode="NEAREST_VERTEX"):
         bm.to_mesh(mesh)
         bm.free()
         sphere = bpy.data.objects.new("icosphere", mesh)
-        sphere.location = centre.tolist()
         bpy.context.scene.collection.objects.link(sphere)
         mod = sphere.modifiers.new("bench", "SHRINKWRAP")
         mod.target = cloud
         mod.wrap_method = mode
-        build.sphere = sphere
+        return sphere
 
-    t0 = time.perf_counter()
-    bpy = _empty_scene()
-    cloud = _cloud_object(bpy, points)
-    build(bpy, cloud)
-    convert = time.perf_counter() - t0
-    core, V, F = _evaluated_triangles(bpy, build.sphere)
-    V = V + centre            # to_mesh gives object space; the sphere sits at ``centre``
-    extra = {"subdivisions": subdivisions, "sphere_vertices": int(len(V)), "wrap_method": mode,
-             "blender": bpy.app.version_string}
-    return MethodOutput(V, F, core, convert, extra)
+    # The sphere sits at the origin and the cloud is moved by -centre (to_mesh gives object space).
+    out = _run(points - centre, build, {"subdivisions": subdivisions, "wrap_method": mode})
+    out.vertices += centre
+    return out
