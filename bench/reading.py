@@ -17,6 +17,11 @@ def _names(items) -> str:
     return ", ".join(items[:-1]) + (" and " if len(items) > 1 else "") + items[-1] if items else ""
 
 
+def _span(values, fmt=lambda v: f"{v:,}") -> str:
+    lo, hi = min(values), max(values)
+    return fmt(lo) if lo == hi else f"{fmt(lo)} to {fmt(hi)}"
+
+
 def _coverage(results) -> str:
     rows = results["rows"]
     count = {s: sum(r.get("status") == s for r in rows) for s in ("ok", "failed", "not run")}
@@ -113,15 +118,15 @@ def _blender(rows) -> str:
         comps = [_metric(r, "components") for r in top]
         genera = [_metric(r, "genus") for r in top if _metric(r, "genus") is not None]
         selfx = [_metric(r, "self_intersections") or 0 for r in top]
-        text = (f"{_label(method)} at {_size_label(n)} points ({len(top)} clouds): "
-                f"{min(comps):,} to {max(comps):,} components")
+        clouds = f"{len(top)} clouds" if len(top) > 1 else top[0]["cloud"]
+        text = f"{_label(method)} at {_size_label(n)} points ({clouds}): {_span(comps)} component" + ("s" if max(comps) != 1 else "")
         if genera:
-            text += f", genus {min(genera):,} to {max(genera):,}"
+            text += f", genus {_span(genera)}"
         if max(selfx):
             text += f", up to {max(selfx):,} self-intersecting face pairs"
         enclosed = [_metric(r, "enclosed") for r in top if _metric(r, "enclosed") is not None]
         if enclosed:
-            text += f", {_pct(min(enclosed))} to {_pct(max(enclosed))} of the points enclosed"
+            text += f", {_span(enclosed, _pct)} of the points enclosed"
         out.append(text + ".")
     return ("What artists use instead: " + " ".join(out)) if out else ""
 

@@ -247,8 +247,9 @@ def benchmarks_md(results, figure_rel) -> str:
         "",
         "## The clouds side by side",
         "",
-        "Per tier, one row per method; every figure of every run is in "
-        f"`bench/results/{mode}/results.csv`. 'ok' means closed, manifold, oriented and free of "
+        "Per tier, one row per method; every figure of every run is in the results.csv beside "
+        f"the results.json (`bench/results/{mode}/` for this report). 'ok' means closed, manifold, "
+        "oriented and free of "
         "self-intersections.",
         "",
     ]
@@ -322,7 +323,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     with open(args.results) as fh:
         results = json.load(fh)
-    default = results.get("mode") == "default"
+    default = results.get("mode") == "default" and not results.get("partial")
     report_dir = os.path.abspath(args.report_dir or (ROOT if default else
                                                      os.path.dirname(os.path.abspath(args.results))))
     for p in write_all(results, report_dir, publish=(report_dir == ROOT)):
