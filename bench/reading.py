@@ -119,7 +119,8 @@ def _blender(rows) -> str:
         genera = [_metric(r, "genus") for r in top if _metric(r, "genus") is not None]
         selfx = [_metric(r, "self_intersections") or 0 for r in top]
         clouds = f"{len(top)} clouds" if len(top) > 1 else top[0]["cloud"]
-        text = f"{_label(method)} at {_size_label(n)} points ({clouds}): {_span(comps)} component" + ("s" if max(comps) != 1 else "")
+        text = (f"{_label(method)} at {_size_label(n)} points ({clouds}): {_span(comps)} "
+                + ("components" if max(comps) != 1 else "component"))
         if genera:
             text += f", genus {_span(genera)}"
         if max(selfx):
