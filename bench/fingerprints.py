@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 import cases
-from run import make_cloud
+from sampling import make_cloud
 
 from foil_addon.core import FoilParams, wrap
 from foil_addon.core.geometry import parallel
