@@ -1,9 +1,10 @@
-"""Points to wrap, from a Blender object: its evaluated geometry, in world space, never modified.
+"""Points to wrap, from Blender objects: what the viewport shows, in world space, never modified.
 
-Mesh objects give their vertices (faces and edges are ignored), point cloud objects their
-``position`` attribute. The geometry is the depsgraph's evaluated one, so modifiers and geometry
-nodes are applied (a geometry-nodes setup that turns a mesh into points gives those points).
-Coordinates are read with ``foreach_get`` and transformed by ``matrix_world`` in float64.
+The geometry is the depsgraph's evaluated one: modifiers and geometry nodes applied, every mesh
+and point cloud component, and instances realized (a Distribute Points + Instance on Points setup
+gives the instanced points). In Edit Mode the edit mesh is read as it is on screen, without
+writing it back to the object. Coordinates are read with ``foreach_get`` and transformed in
+float64 (tests/blender/test_bl_source.py).
 """
 
 from __future__ import annotations
@@ -13,10 +14,26 @@ import numpy as np
 
 MIN_POINTS = 4
 SOURCE_TYPES = {"MESH", "POINTCLOUD"}
+_MAX_DEPTH = 8   # nested instances deeper than this are ignored (Blender's own limit is similar)
 
 
 class SourceError(ValueError):
     """The object cannot be wrapped; the message says why, in words for the user."""
+
+
+def source_problem(obj) -> str | None:
+    """Why ``obj`` cannot be a source (before any evaluation), or None."""
+    if obj is None:
+        return ("No object to wrap: select a mesh or point cloud object, or pick one as Source "
+                "in the Foil panel.")
+    try:
+        name, kind = obj.name, obj.type
+    except ReferenceError:
+        return "The source object was deleted."
+    if kind not in SOURCE_TYPES:
+        return (f"'{name}' is a {kind.lower().replace('_', ' ')} object; Foil wraps mesh and "
+                "point cloud objects.")
+    return None
 
 
 def _positions(data, count: int) -> np.ndarray:
@@ -26,57 +43,121 @@ def _positions(data, count: int) -> np.ndarray:
         attr.data.foreach_get("vector", buf)
     else:  # meshes before the generic attribute API
         data.vertices.foreach_get("co", buf)
-    return buf.reshape(count, 3)
+    return buf.reshape(count, 3).astype(np.float64)
 
 
-def _geometry_points(obj_eval) -> list[np.ndarray]:
-    """Local-space point arrays of the evaluated object's mesh and point cloud components."""
+def _instances(geometry) -> list[tuple[object, np.ndarray]]:
+    """[(reference, (k, 4, 4) transforms)] of a geometry set's instances, column-major as stored."""
+    cloud = geometry.instances_pointcloud() if hasattr(geometry, "instances_pointcloud") else None
+    if cloud is None or not len(cloud.points):
+        return []
+    n = len(cloud.points)
+    transforms = np.empty(n * 16, dtype=np.float32)
+    cloud.attributes["instance_transform"].data.foreach_get("value", transforms)
+    index = np.zeros(n, dtype=np.int32)
+    if (attr := cloud.attributes.get(".reference_index")) is not None:
+        attr.data.foreach_get("value", index)
+    transforms = transforms.reshape(n, 4, 4).astype(np.float64)  # row i = column i of the matrix
+    return [(ref, transforms[index == i]) for i, ref in enumerate(geometry.instance_references())
+            if (index == i).any()]
+
+
+def _reference_geometries(ref, depsgraph) -> list[tuple[object, np.ndarray | None]]:
+    """(geometry set or edit-mode object, its 4x4 offset or None) of one instance reference."""
+    if isinstance(ref, bpy.types.Object):
+        return [(ref.evaluated_get(depsgraph).evaluated_geometry(), None)]
+    if isinstance(ref, bpy.types.Collection):
+        offset = np.eye(4)
+        offset[:3, 3] = -np.asarray(ref.instance_offset)
+        return [(o.evaluated_get(depsgraph).evaluated_geometry(),
+                 offset @ np.array(o.matrix_world)) for o in ref.all_objects]
+    return [(ref, None)]
+
+
+def _geometry_points(geometry, depsgraph, edit_mesh=None, depth: int = 0) -> list[np.ndarray]:
+    """Point arrays of a geometry set in its own space: mesh, point cloud, realized instances."""
     chunks = []
-    geometry = obj_eval.evaluated_geometry() if hasattr(obj_eval, "evaluated_geometry") else None
-    if geometry is not None:
-        mesh, cloud = geometry.mesh, geometry.pointcloud
-        if mesh is not None and len(mesh.vertices):
-            chunks.append(_positions(mesh, len(mesh.vertices)))
-        if cloud is not None and len(cloud.points):
-            chunks.append(_positions(cloud, len(cloud.points)))
+    if edit_mesh is not None:   # the mesh component of an object in Edit Mode, as on screen
+        chunks.append(edit_mesh)
+    elif geometry.mesh is not None and len(geometry.mesh.vertices):
+        chunks.append(_positions(geometry.mesh, len(geometry.mesh.vertices)))
+    cloud = geometry.pointcloud
+    if cloud is not None and len(cloud.points):
+        chunks.append(_positions(cloud, len(cloud.points)))
+    if depth >= _MAX_DEPTH:
         return chunks
-    data = obj_eval.data
-    if obj_eval.type == "MESH" and len(data.vertices):
-        chunks.append(_positions(data, len(data.vertices)))
-    elif obj_eval.type == "POINTCLOUD" and len(data.points):
-        chunks.append(_positions(data, len(data.points)))
+    for ref, transforms in _instances(geometry):
+        for sub, offset in _reference_geometries(ref, depsgraph):
+            for local in _geometry_points(sub, depsgraph, depth=depth + 1):
+                if offset is not None:
+                    local = local @ offset[:3, :3].T + offset[:3, 3]
+                # transforms are stored transposed: x_world = x @ T[:3, :3] + T[3, :3]
+                chunks.append((local[None] @ transforms[:, :3, :3]
+                               + transforms[:, None, 3, :3]).reshape(-1, 3))
     return chunks
+
+
+def _edit_mesh_points(obj_eval) -> np.ndarray:
+    """The evaluated mesh of an object in Edit Mode (its depsgraph mesh wraps the edit mesh and
+    lists no vertices; ``to_mesh`` gives what the viewport draws)."""
+    mesh = obj_eval.to_mesh()
+    try:
+        return _positions(mesh, len(mesh.vertices)) if len(mesh.vertices) else np.zeros((0, 3))
+    finally:
+        obj_eval.to_mesh_clear()
+
+
+def local_points(obj, depsgraph) -> np.ndarray:
+    """(N, 3) float64 points of ``obj``'s evaluated geometry in its own (object) space."""
+    obj_eval = obj.evaluated_get(depsgraph)
+    edit = _edit_mesh_points(obj_eval) if obj.type == "MESH" and obj.mode == "EDIT" else None
+    chunks = _geometry_points(obj_eval.evaluated_geometry(), depsgraph, edit_mesh=edit)
+    chunks = [c for c in chunks if len(c)]
+    return np.concatenate(chunks) if chunks else np.zeros((0, 3))
+
+
+def _geometry_count(geometry, depsgraph, depth: int = 0) -> int:
+    """What ``_geometry_points`` would return, counted without reading a coordinate."""
+    count = sum(len(getattr(c, attr)) for c, attr in ((geometry.mesh, "vertices"),
+                                                      (geometry.pointcloud, "points")) if c)
+    if depth < _MAX_DEPTH:
+        for ref, transforms in _instances(geometry):
+            count += len(transforms) * sum(_geometry_count(sub, depsgraph, depth + 1)
+                                           for sub, _ in _reference_geometries(ref, depsgraph))
+    return count
+
+
+def point_count(obj, depsgraph) -> int:
+    """How many points ``obj`` gives (the panel's estimate: cheap enough to draw)."""
+    obj_eval = obj.evaluated_get(depsgraph)
+    geometry = obj_eval.evaluated_geometry()
+    if obj.type == "MESH" and obj.mode == "EDIT":
+        return len(_edit_mesh_points(obj_eval)) + _geometry_count(geometry, depsgraph) - (
+            len(geometry.mesh.vertices) if geometry.mesh else 0)
+    return _geometry_count(geometry, depsgraph)
 
 
 def points_from_object(obj, depsgraph=None) -> np.ndarray:
     """(N, 3) float64 world-space points of ``obj``'s evaluated geometry; SourceError if unusable."""
-    if obj is None:
-        raise SourceError("No object to wrap: select a mesh or point cloud object, "
-                          "or pick one as Source in the Foil panel.")
-    try:
-        name, kind = obj.name, obj.type
-    except ReferenceError:
-        raise SourceError("The source object was deleted.") from None
-    if kind not in SOURCE_TYPES:
-        raise SourceError(f"'{name}' is a {kind.lower().replace('_', ' ')} object; Foil wraps mesh "
-                          "and point cloud objects.")
+    if (problem := source_problem(obj)) is not None:
+        raise SourceError(problem)
+    name, kind = obj.name, obj.type
     if depsgraph is None:
         depsgraph = bpy.context.evaluated_depsgraph_get()
-    obj_eval = obj.evaluated_get(depsgraph)
-    chunks = _geometry_points(obj_eval)
-    count = sum(len(c) for c in chunks)
+    local = local_points(obj, depsgraph)
+    count = len(local)
     if count == 0:
         what = "vertices" if kind == "MESH" else "points"
-        raise SourceError(f"'{name}' has no {what} (after modifiers); nothing to wrap.")
+        raise SourceError(f"'{name}' has no {what} (after modifiers and geometry nodes); "
+                          "nothing to wrap.")
     if count < MIN_POINTS:
         raise SourceError(f"'{name}' has only {count} point(s); Foil needs at least {MIN_POINTS}.")
-    local = np.concatenate(chunks).astype(np.float64) if len(chunks) > 1 else chunks[0].astype(np.float64)
     bad = ~np.isfinite(local).all(axis=1)
     if bad.any():
         raise SourceError(f"'{name}' has {int(bad.sum())} of {count} points with NaN or infinite "
                           f"coordinates (first: index {int(np.flatnonzero(bad)[0])}); fix or "
                           "delete them first.")
-    matrix = np.array(obj_eval.matrix_world, dtype=np.float64)
+    matrix = np.array(obj.evaluated_get(depsgraph).matrix_world, dtype=np.float64)
     world = local @ matrix[:3, :3].T + matrix[:3, 3]
     if not np.isfinite(world).all():
         raise SourceError(f"'{name}' has a non-finite world transform; check its scale and parents.")

@@ -82,4 +82,50 @@ def test_wrap_a_point_cloud_object(empty_file):
     from blhelpers import set_params
     set_params(bpy.context.scene, resolution=42, subdivisions=0, max_iterations=100)
     assert bpy.ops.foil.wrap(source="Cloud") == {"FINISHED"}
-    assert bpy.data.objects["Cloud_foil"]["foil_source"] == "Cloud"
+    assert bpy.data.objects["Cloud_foil"]["foil_source"] == cloud
+
+
+def _instance_group():
+    """Geometry nodes: an icosphere (12 vertices) instanced on every input point, not realized."""
+    group = bpy.data.node_groups.new("Instances", "GeometryNodeTree")
+    group.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    group.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    inp, out = group.nodes.new("NodeGroupInput"), group.nodes.new("NodeGroupOutput")
+    ico = group.nodes.new("GeometryNodeMeshIcoSphere")
+    place = group.nodes.new("GeometryNodeInstanceOnPoints")
+    group.links.new(inp.outputs[0], place.inputs["Points"])
+    group.links.new(ico.outputs["Mesh"], place.inputs["Instance"])
+    group.links.new(place.outputs[0], out.inputs[0])
+    return group
+
+
+def test_unrealized_instances_are_wrapped_where_they_are_drawn(empty_file):
+    from foil_addon.source import point_count
+    carrier = mesh_object("Carrier", [[0, 0, 0], [5, 0, 0]])
+    carrier.modifiers.new("Instances", "NODES").node_group = _instance_group()
+    carrier.location = (0.0, 0.0, 3.0)
+    bpy.context.view_layer.update()
+    pts = points_from_object(carrier, depsgraph())
+    assert pts.shape == (24, 3) and point_count(carrier, depsgraph()) == 24
+    assert np.allclose(np.linalg.norm(pts[:12] - [0, 0, 3], axis=1), 1.0, atol=1e-5)
+    assert np.allclose(np.linalg.norm(pts[12:] - [5, 0, 3], axis=1), 1.0, atol=1e-5)
+
+
+def test_edit_mode_wraps_the_edit_mesh_as_shown(empty_file):
+    import bmesh
+    obj = mesh_object("Scan", np.vstack([paper_box(), [[9.0, 9.0, 9.0]]]))  # one outlier
+    bpy.ops.object.mode_set(mode="EDIT")
+    edit = bmesh.from_edit_mesh(obj.data)
+    edit.verts.ensure_lookup_table()
+    edit.verts.remove(edit.verts[12])
+    bmesh.update_edit_mesh(obj.data)
+    from foil_addon.source import point_count
+    assert point_count(obj, depsgraph()) == 12
+    pts = points_from_object(obj, depsgraph())
+    assert pts.shape == (12, 3) and pts.max() < 2.0
+    from blhelpers import set_params
+    set_params(bpy.context.scene, resolution=42, subdivisions=0, max_iterations=60)
+    assert bpy.ops.foil.wrap() == {"FINISHED"}
+    assert obj.mode == "EDIT" and len(obj.data.vertices) == 13, "the source is not written to"
+    assert bpy.context.view_layer.objects.active == obj, "Edit Mode is not left on another object"
+    assert "Scan_foil" in bpy.data.objects
