@@ -16,7 +16,7 @@ from bpy.props import StringProperty
 
 from . import api, props
 from .job import WrapJob
-from .source import SourceError
+from .source import SourceError, source_problem
 
 TICK_BUDGET = 0.030     # seconds of simulation per timer tick
 TIMER_INTERVAL = 0.05   # seconds between ticks: leaves the UI responsive
@@ -35,13 +35,31 @@ def resolve_source(context, name: str = ""):
         return settings.source
     view_layer = getattr(context, "view_layer", None)
     obj = view_layer.objects.active if view_layer is not None else None
-    if obj is not None and api.SOURCE_PROP in obj:
-        obj = bpy.data.objects.get(obj[api.SOURCE_PROP]) or obj
-    return obj
+    return api.source_of(obj) or obj
 
 
-def playback_from_settings(settings) -> dict:
-    return dict(frames_per_iteration=settings.frames_per_iteration,
+def interactive() -> bool:
+    """Blender with a UI (poll is strict there; scripts run headless pass ``source``)."""
+    return not bpy.app.background
+
+
+def why_not_wrappable(context) -> str | None:
+    """Why the Wrap button is off (no scene settings, no source, not a point object), or None."""
+    if context.scene is None or not hasattr(context.scene, "foil"):
+        return "Foil is not set up in this scene"
+    try:
+        return source_problem(resolve_source(context))
+    except SourceError as exc:
+        return str(exc)
+
+
+def playback_from_settings(settings, scene=None) -> dict:
+    """``api.create_foil_object``'s playback keywords from the panel (the scene's frame range is
+    kept unless Set Frame Range is on)."""
+    scene = scene if scene is not None else settings.id_data
+    frames = {"SCENE": max(1, scene.frame_end - scene.frame_start),
+              "LENGTH": settings.animation_length, "ITERATIONS": None}[settings.animation_timing]
+    return dict(frames_per_iteration=settings.frames_per_iteration, animation_frames=frames,
                 stride=settings.playback_stride, fit_frame_range=settings.fit_frame_range)
 
 
@@ -57,7 +75,14 @@ class WrapOperator:
 
     @classmethod
     def poll(cls, context):
-        return context.scene is not None and hasattr(context.scene, "foil")
+        """In the UI, refuse what cannot be wrapped (a camera, nothing selected), saying why in
+        the tooltip (tests/blender/test_bl_errors.py::test_poll_refuses_what_cannot_be_wrapped)."""
+        if not interactive():  # blender -b: ``source`` may name the object, which poll cannot
+            return context.scene is not None and hasattr(context.scene, "foil")  # see
+        if (problem := why_not_wrappable(context)) is not None:
+            cls.poll_message_set(problem)
+            return False
+        return True
 
     # -- shared ---------------------------------------------------------------------------------
     def _say(self, kind: str, message: str) -> None:

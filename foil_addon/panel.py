@@ -7,9 +7,9 @@ import re
 
 import bpy
 
-from . import job, paramspec, props
+from . import job, paramspec, props, source
 from .core import budget
-from .ops_wrap import FOIL_OT_wrap, resolve_source
+from .ops_wrap import FOIL_OT_wrap, resolve_source, why_not_wrappable
 
 
 class _FoilPanel:
@@ -32,20 +32,21 @@ class FOIL_PT_main(_FoilPanel, bpy.types.Panel):
         running = status.running and bool(job.RUNNING)  # a status saved mid-run is not a run
         col = layout.column()
         col.prop(settings, "source")
-        if settings.source is None:
-            try:
-                obj = resolve_source(context)
-            except ValueError:
-                obj = None
-            col.label(text=f"Will wrap: {obj.name}" if obj is not None else "Select an object to wrap",
-                      icon="OBJECT_DATA" if obj is not None else "INFO")
+        problem = why_not_wrappable(context)
+        if problem is not None:
+            first, *rest = _wrap(problem, 40)
+            col.label(text=first, icon="ERROR")
+            for line in rest:
+                col.label(text=line)
+        elif settings.source is None:
+            col.label(text=f"Will wrap: {resolve_source(context).name}", icon="OBJECT_DATA")
         row = layout.row(align=True)
         row.operator_menu_enum("foil.apply_preset", "preset", text="Presets", icon="PRESET")
         row = layout.row()
         row.scale_y = 1.5
-        row.enabled = not running
+        row.enabled = not running and problem is None
         row.operator(FOIL_OT_wrap.bl_idname, icon="MOD_SHRINKWRAP")
-        if not running and (estimate := _estimate(context, settings)) is not None:
+        if not running and problem is None and (estimate := _estimate(context, settings)):
             for line in _wrap(estimate, 40):
                 layout.label(text=line)
         if running:
@@ -65,14 +66,13 @@ class FOIL_PT_main(_FoilPanel, bpy.types.Panel):
 
 
 def _estimate(context, settings) -> str | None:
-    """What the next wrap will record and need, from the source's own point count (cheap to
-    draw: no evaluation); None when there is nothing to estimate."""
+    """What the next wrap will record and need, from the points the depsgraph evaluates (counted,
+    not read: cheap to draw); None when there is nothing to estimate."""
     try:
         obj = settings.source or resolve_source(context)
-        data = getattr(obj, "data", None)
-        count = len(data.vertices) if obj.type == "MESH" else len(getattr(data, "points", ()))
+        count = source.point_count(obj, context.evaluated_depsgraph_get())
         params = props.params_from_settings(settings)
-    except (ValueError, AttributeError):
+    except (ValueError, AttributeError, ReferenceError):
         return None
     if count < 4:
         return None
@@ -128,7 +128,8 @@ def _group_panel(title: str, reference: str, specs: list[paramspec.ParamSpec], e
         "draw": draw, "__doc__": f"Foil parameters: {title}"})
 
 
-PLAYBACK = ("frames_per_iteration", "playback_stride", "fit_frame_range")
+PLAYBACK = ("animation_timing", "animation_length", "frames_per_iteration", "playback_stride",
+            "fit_frame_range")
 
 
 def _group_panels():

@@ -68,3 +68,20 @@ def test_source_error_api(empty_file):
         points_from_object(None)
     assert issubclass(SourceError, ValueError)
     assert isinstance(api.SourceError("x"), ValueError)
+
+
+def test_poll_refuses_what_cannot_be_wrapped(empty_file, monkeypatch):
+    """In the UI (strict poll) a camera, or nothing, cannot be wrapped, and the tooltip says why;
+    a mesh can. Headless scripts may name the source, which poll cannot see."""
+    from foil_addon import ops_wrap
+    monkeypatch.setattr(ops_wrap, "interactive", lambda: True)
+    cam = bpy.data.objects.new("Cam", bpy.data.cameras.new("Cam"))
+    bpy.context.scene.collection.objects.link(cam)
+    bpy.context.view_layer.objects.active = cam
+    assert not bpy.ops.foil.wrap.poll()
+    with pytest.raises(RuntimeError, match="'Cam' is a camera object"):
+        bpy.ops.foil.wrap()
+    bpy.context.view_layer.objects.active = None
+    assert not bpy.ops.foil.wrap.poll()
+    mesh_object("Box", paper_box())
+    assert bpy.ops.foil.wrap.poll()

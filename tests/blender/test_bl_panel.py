@@ -90,3 +90,25 @@ def test_the_estimate_says_how_the_next_wrap_fits_memory(empty_file, target, fra
         assert " - " not in text
     else:
         assert expect in text
+
+
+def _draw_main(context) -> list:
+    log = []
+    panel.FOIL_PT_main.draw(type("Self", (), {"layout": Layout(log)})(), context)
+    return log
+
+
+def test_the_panel_says_why_a_camera_cannot_be_wrapped(empty_file):
+    cam = bpy.data.objects.new("Cam", bpy.data.cameras.new("Cam"))
+    bpy.context.scene.collection.objects.link(cam)
+    bpy.context.view_layer.objects.active = cam
+    labels = [text for kind, text in _draw_main(bpy.context) if kind == "label"]
+    assert not any(t.startswith("Will wrap") for t in labels)
+    assert any("'Cam' is a camera object" in t for t in labels)
+
+
+def test_the_estimate_counts_the_evaluated_points(empty_file):
+    obj = mesh_object("Box", paper_box())
+    obj.modifiers.new("Array", "ARRAY").count = 3
+    text = panel._estimate(bpy.context, bpy.context.scene.foil)
+    assert text.startswith("Estimate: 36 points")
