@@ -14,11 +14,13 @@ The foil object: a triangle mesh whose own coordinates (and Basis shape key) are
 plus one absolute shape key per recorded state played back (``iteration_00000`` = the initial
 sphere is key 1 at ``eval_time = 10``, key i at ``10 * i``), animated by one LINEAR F-curve on
 ``eval_time`` so the scene's frame range plays the contraction and ends on the final foil, which is
-also what exporters and scripts see without evaluating the animation; vertices held
+also what scripts see without evaluating the animation; vertices held
 on cloud points are in the vertex group ``foil_fixed``; per-vertex diagnostics are attributes
 (``foil_displacement``: movement in the last recorded step, ``foil_travel``: distance from the
 start, ``foil_snapped_point``: index of the cloud point a vertex is fixed to or -1); the custom
-property ``foil_source`` names the source object.
+property ``foil_source`` points to the source object (an ID pointer: renaming is safe). The foil
+has its source's object transform, its vertices in the source's local space, as a modifier's
+result would (tests/blender/test_bl_wrap.py::test_paper_box).
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ from .core import FoilParams, WrapResult, wrap
 from .source import SourceError, points_from_object
 
 __all__ = ["FIXED_GROUP", "SOURCE_PROP", "SourceError", "create_foil_object", "foil_name", "foils_of",
-           "keyframe_times", "playback_indices", "points_from_object", "remove_foils", "remove_object",
+           "keyframe_times", "source_of", "playback_indices", "points_from_object", "remove_foils", "remove_object",
            "summary", "wrap_object"]
 
 SOURCE_PROP = "foil_source"
@@ -90,14 +92,31 @@ def _json_params(params: FoilParams | None) -> str:
     return json.dumps(clean, sort_keys=True)
 
 
+def _to_local(matrix):
+    """A function taking world (n, 3) points into ``matrix``'s space (float32), or None when the
+    matrix is the identity or cannot be inverted (the foil then stays in world space)."""
+    m = np.asarray(matrix, dtype=np.float64)
+    if np.allclose(m, np.eye(4)) or not np.isfinite(m).all() or abs(np.linalg.det(m[:3, :3])) < 1e-12:
+        return None
+    inverse = np.linalg.inv(m)
+    return lambda points: (np.asarray(points, dtype=np.float64) @ inverse[:3, :3].T
+                           + inverse[:3, 3]).astype(np.float32)
+
+
 def _fill_foil_object(obj, result, scene, *, animate, chosen, iterations, frames, frame_start,
-                      frames_per_iteration, fit_frame_range) -> None:
+                      frames_per_iteration, animation_frames, fit_frame_range, to_local) -> None:
     mesh, name = obj.data, obj.name
-    meshio.write_geometry(mesh, result.vertices, result.faces)
+    local = to_local if to_local is not None else (lambda points: np.asarray(points, np.float32))
+    # float32 first, as the frames are: the final key and the mesh then match to the last bit
+    meshio.write_geometry(mesh, local(np.asarray(result.vertices, np.float32)), result.faces)
     if animate:
         start = scene.frame_start if frame_start is None else int(frame_start)
         names = [f"iteration_{int(it):05d}" for it in iterations[chosen]]
-        key = meshio.write_shape_keys(obj, frames[chosen], names, key_name=f"{name}_keys")
+        key = meshio.write_shape_keys(obj, (local(frames[i]) for i in chosen), names,
+                                      key_name=f"{name}_keys")
+        if animation_frames is not None:
+            span = max(1.0, float(iterations[chosen][-1] - iterations[chosen][0]))
+            frames_per_iteration = max(1, int(animation_frames)) / span
         times, end = keyframe_times(iterations[chosen], start, frames_per_iteration)
         meshio.animate_property(key, "eval_time", times,
                                 EVAL_TIME_STEP * np.arange(1, len(chosen) + 1),
@@ -123,18 +142,43 @@ def _fill_foil_object(obj, result, scene, *, animate, chosen, iterations, frames
     obj["foil_params"] = _json_params(result.params)
 
 
+def _select_only(obj, view_layer) -> None:
+    """Make ``obj`` the selected active object, unless the active one is in Edit (or another
+    non-Object) mode: switching the active object would strand it there."""
+    view_layer.update()  # sync the new object into the view layer before selecting it
+    active = view_layer.objects.active
+    if obj.name not in view_layer.objects or (active is not None and active.mode != "OBJECT"):
+        return
+    for other in view_layer.objects:
+        if other.select_get(view_layer=view_layer):
+            other.select_set(False, view_layer=view_layer)
+    obj.select_set(True, view_layer=view_layer)
+    view_layer.objects.active = obj
+
+
 def create_foil_object(context_or_collection, result: WrapResult, name: str, *,
-                       frames_per_iteration: float = 0.25, stride: int = 1, frame_start=None,
-                       fit_frame_range: bool = True, source_name: str | None = None,
+                       frames_per_iteration: float = 0.25, animation_frames: int | None = None,
+                       stride: int = 1, frame_start=None, fit_frame_range: bool = True,
+                       source=None, source_name: str | None = None, matrix=None,
                        animate: bool = True, scene=None):
-    """Add one mesh object for ``result`` and return it (see the module docstring for its layout).
+    """Add one mesh object for ``result`` (world-space) and return it (see the module docstring).
 
     ``context_or_collection``: a Context (the object goes into its collection, becomes active and
     selected) or a Collection (``scene`` then gives the frame range; default the context's scene).
-    ``frames_per_iteration`` and ``stride`` set the playback; ``animate=False`` writes the final
-    state only, without shape keys.
+    ``source`` (or ``source_name``, looked up now) is the wrapped object: the foil points to it
+    and takes its transform (``matrix`` overrides; default the source's ``matrix_world``).
+    Playback starts at ``frame_start`` (default the scene's start) and lasts ``animation_frames``
+    frames, or ``frames_per_iteration`` per simulation iteration when that is None;
+    ``fit_frame_range`` sets the scene's frame range to it and goes to its end (the panel's
+    default leaves the timeline alone). ``stride`` keeps every n-th frame as a
+    shape key; ``animate=False`` writes the final state only, without shape keys.
     """
     collection, scene, view_layer = _collection_and_scene(context_or_collection, scene)
+    if source is None and source_name is not None:
+        source = bpy.data.objects.get(source_name)
+    if matrix is None and source is not None:
+        matrix = source.matrix_world
+    to_local = _to_local(matrix) if matrix is not None else None
     frames = np.asarray(result.frames)
     iterations = np.asarray(result.stats.get("iteration", np.arange(len(frames))))
     animate = animate and len(frames) >= 2
@@ -145,28 +189,37 @@ def create_foil_object(context_or_collection, result: WrapResult, name: str, *,
     try:
         _fill_foil_object(obj, result, scene, animate=animate, chosen=chosen, iterations=iterations,
                           frames=frames, frame_start=frame_start,
-                          frames_per_iteration=frames_per_iteration, fit_frame_range=fit_frame_range)
+                          frames_per_iteration=frames_per_iteration,
+                          animation_frames=animation_frames, fit_frame_range=fit_frame_range,
+                          to_local=to_local)
+        if to_local is not None:
+            obj.matrix_world = matrix.copy() if hasattr(matrix, "copy") else matrix
         collection.objects.link(obj)
     except Exception:  # never leave a half-built object behind
         remove_object(obj)
         raise
-    if source_name is not None:
-        obj[SOURCE_PROP] = source_name
-
+    if source is not None:
+        obj[SOURCE_PROP] = source  # an ID pointer: follows renames
     if view_layer is not None:
-        view_layer.update()  # sync the new object into the view layer before selecting it
-        if obj.name in view_layer.objects:
-            for other in view_layer.objects:
-                if other.select_get(view_layer=view_layer):
-                    other.select_set(False, view_layer=view_layer)
-            obj.select_set(True, view_layer=view_layer)
-            view_layer.objects.active = obj
+        _select_only(obj, view_layer)
     return obj
 
 
-def foils_of(source_name: str) -> list:
-    """Foil objects made from the object named ``source_name``."""
-    return [o for o in bpy.data.objects if o.get(SOURCE_PROP) == source_name]
+def source_of(foil):
+    """The object ``foil`` was made from, or None (also reads the names older files stored)."""
+    value = foil.get(SOURCE_PROP) if foil is not None else None
+    if isinstance(value, str):
+        return bpy.data.objects.get(value)
+    return value if isinstance(value, bpy.types.Object) else None
+
+
+def foils_of(source) -> list:
+    """Foil objects made from ``source`` (an object, or the name of one)."""
+    if isinstance(source, str):
+        source = bpy.data.objects.get(source)
+    if source is None:
+        return []
+    return [o for o in bpy.data.objects if o != source and source_of(o) == source]
 
 
 def remove_object(obj) -> None:
@@ -181,9 +234,9 @@ def remove_object(obj) -> None:
         bpy.data.actions.remove(action)
 
 
-def remove_foils(source_name: str) -> int:
-    """Delete every foil made from ``source_name``; returns how many."""
-    foils = foils_of(source_name)
+def remove_foils(source) -> int:
+    """Delete every foil made from ``source`` (an object or a name); returns how many."""
+    foils = foils_of(source)
     for obj in foils:
         remove_object(obj)
     return len(foils)
@@ -201,9 +254,8 @@ def wrap_object(obj, params: FoilParams | None = None, *, context=None, name: st
     points = points_from_object(obj, depsgraph)
     result = wrap(points, params, callback=callback)
     if replace_previous:
-        remove_foils(obj.name)
-    foil = create_foil_object(context, result, name or foil_name(obj.name), source_name=obj.name,
-                              **playback)
+        remove_foils(obj)
+    foil = create_foil_object(context, result, name or foil_name(obj.name), source=obj, **playback)
     return foil, result
 
 

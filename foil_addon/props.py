@@ -61,16 +61,28 @@ _SETTINGS_ANNOTATIONS = {
         name="Source", type=bpy.types.Object, poll=_source_poll,
         description="Mesh or point cloud to wrap (its evaluated geometry, in world space). "
                     "Empty: the active object"),
+    "animation_timing": EnumProperty(
+        name="Timing", default="SCENE",
+        items=[("SCENE", "Scene Range", "The contraction fills the scene's frame range, which "
+                "stays as it is"),
+               ("LENGTH", "Length", "The contraction lasts Animation Length frames from the "
+                "scene's start frame"),
+               ("ITERATIONS", "Per Iteration", "Frames per Iteration scene frames for each "
+                "simulation iteration")],
+        description="How long the contraction plays"),
+    "animation_length": IntProperty(
+        name="Animation Length", default=250, min=1, soft_max=2000,
+        description="Frames the contraction lasts, from the scene's start frame"),
     "frames_per_iteration": FloatProperty(
         name="Frames per Iteration", default=0.25, min=1e-4, soft_max=10.0, precision=3,
-        description="Scene frames of playback per simulation iteration [frames]"),
+        description="Scene frames of playback per simulation iteration"),
     "playback_stride": IntProperty(
         name="Key Stride", default=1, min=1, soft_max=50,
-        description="Make a shape key of every n-th recorded frame (the first and last are always "
-                    "kept) [recorded frames]"),
+        description="Make a shape key of every n-th recorded frame (the first and last are "
+                    "always kept)"),
     "fit_frame_range": BoolProperty(
-        name="Fit Frame Range", default=True,
-        description="Set the scene's frame range to the contraction animation"),
+        name="Set Frame Range", default=False,
+        description="Set the scene's frame range to the contraction and go to its last frame"),
     "replace_previous": BoolProperty(
         name="Replace Previous Foil", default=False,
         description="Delete the foil made earlier from the same source before adding the new one"),

@@ -22,7 +22,7 @@ def test_point_file_to_blend(empty_file, tmp_path, capsys):
     assert out.is_file()
     bpy.ops.wm.open_mainfile(filepath=str(out))
     src, foil = bpy.data.objects["box"], bpy.data.objects["box_foil"]
-    assert len(src.data.vertices) == 12 and foil["foil_source"] == "box"
+    assert len(src.data.vertices) == 12 and foil["foil_source"] == src
     assert (edge_face_counts(foil.data) == 2).all()
     assert foil.data.shape_keys is not None and len(foil.data.shape_keys.key_blocks) > 2
     assert "wrote" in capsys.readouterr().out

@@ -38,10 +38,11 @@ def test_foil_object_layout(empty_file):
     result = synthetic_result()
     scene = bpy.context.scene
     scene.frame_start = 10
+    cloud = bpy.data.objects.new("Cloud", None)
     obj = api.create_foil_object(bpy.context, result, "Cloud_foil", frames_per_iteration=0.5,
-                                 source_name="Cloud")
+                                 source_name="Cloud", fit_frame_range=True)
     mesh = obj.data
-    assert obj.name == "Cloud_foil" and obj["foil_source"] == "Cloud"
+    assert obj.name == "Cloud_foil" and obj["foil_source"] == cloud
     assert len(mesh.vertices) == len(result.vertices) and len(mesh.polygons) == len(result.faces)
     assert (edge_face_counts(mesh) == 2).all()
     assert np.array_equal(meshio.read_faces(mesh), result.faces)

@@ -18,7 +18,7 @@ def check_foil(foil, source_name):
     counts = edge_face_counts(mesh)
     assert (counts == 2).all(), "every edge of a closed manifold foil is in exactly two faces"
     assert len(mesh.vertices) - len(mesh.edges) + len(mesh.polygons) == 2  # a sphere
-    assert foil["foil_source"] == source_name
+    assert foil["foil_source"] == bpy.data.objects[source_name]
     key = mesh.shape_keys
     assert key is not None and key.use_relative is False
     scene = bpy.context.scene
@@ -36,6 +36,8 @@ def check_foil(foil, source_name):
 def test_paper_box(empty_file):
     src = mesh_object("Box", paper_box(2.0))
     src.location = (1.0, -2.0, 0.5)
+    src.rotation_euler = (0.4, 0.0, 1.0)
+    src.scale = (1.0, 2.0, 1.0)
     before = vertex_co(src)
     set_params(bpy.context.scene, **SMALL)
     assert bpy.ops.foil.wrap() == {"FINISHED"}
@@ -43,10 +45,12 @@ def test_paper_box(empty_file):
     key = check_foil(foil, "Box")
     assert np.array_equal(vertex_co(src), before), "the source is never modified"
     assert src.data.shape_keys is None and len(src.modifiers) == 0
-    # every box point ends on (or just outside) the foil; the 8 corners are held
+    # the foil is in its source's frame: same transform, local-space vertices; every box point
+    # ends on (or just outside) the foil; the 8 corners are held
+    assert np.allclose(np.array(foil.matrix_world), np.array(src.matrix_world))
     final = meshio.read_positions(foil.data).astype(np.float64)
-    world = points_from_object(src, bpy.context.evaluated_depsgraph_get())
-    nearest = np.min(np.linalg.norm(world[:, None] - final[None], axis=2), axis=1)
+    local = paper_box(2.0)
+    nearest = np.min(np.linalg.norm(local[:, None] - final[None], axis=2), axis=1)
     assert nearest.max() < 0.25
     assert sum(1 for v in foil.data.vertices if v.groups) >= 8
     last = key.key_blocks[-1]
@@ -119,3 +123,39 @@ def test_saved_file_headless(empty_file, tmp_path):
     assert bpy.ops.foil.wrap() == {"FINISHED"}
     foil = bpy.data.objects["Box_foil"]
     assert '"pressure": 1.5' in foil["foil_params"] and len(foil.data.vertices) == 42
+
+
+def test_renaming_the_source_keeps_rewrap_and_replace_previous(empty_file):
+    src = mesh_object("Scan", paper_box())
+    settings = bpy.context.scene.foil
+    set_params(bpy.context.scene, resolution=42, subdivisions=0, max_iterations=60)
+    assert bpy.ops.foil.wrap() == {"FINISHED"}
+    first = bpy.context.view_layer.objects.active
+    src.name = "Scan (cleaned)"
+    assert api.source_of(first) == src and api.foils_of(src) == [first]
+    settings.replace_previous = True
+    assert bpy.ops.foil.wrap() == {"FINISHED"}  # the active foil stands for its renamed source
+    foils = api.foils_of(src)
+    assert len(foils) == 1 and foils[0].name.startswith("Scan (cleaned)_foil")
+    assert "Scan_foil" not in bpy.data.objects, "the foil made before the rename was replaced"
+
+
+@pytest.mark.parametrize("timing, fit, expect_range, expect_keys", [
+    ("SCENE", False, (5, 80), (5, 80)),       # the default: the user's range, filled
+    ("LENGTH", False, (5, 80), (5, 45)),      # 40 frames from the start, range kept
+    ("LENGTH", True, (5, 45), (5, 45)),       # asked for: the range fits the animation
+])
+def test_the_timeline_is_kept_unless_asked(empty_file, timing, fit, expect_range, expect_keys):
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = 5, 80
+    scene.frame_set(30)
+    mesh_object("Box", paper_box())
+    set_params(scene, resolution=42, subdivisions=0, max_iterations=60)
+    settings = scene.foil
+    settings.animation_timing, settings.animation_length, settings.fit_frame_range = timing, 40, fit
+    assert bpy.ops.foil.wrap() == {"FINISHED"}
+    assert (scene.frame_start, scene.frame_end) == expect_range
+    assert scene.frame_current == (expect_keys[1] if fit else 30)
+    key = bpy.data.objects["Box_foil"].data.shape_keys
+    points = meshio._fcurves_of(key.animation_data).find("eval_time").keyframe_points
+    assert (points[0].co[0], points[-1].co[0]) == expect_keys

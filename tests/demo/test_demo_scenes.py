@@ -28,7 +28,7 @@ key = foil.data.shape_keys
 anim = key.animation_data
 fcurves = anim_utils.action_get_channelbag_for_slot(anim.action, anim.action_slot).fcurves
 print("FOILTEST " + json.dumps({
-    "foil": foil.name, "source": foil["foil_source"], "vertices": len(foil.data.vertices),
+    "foil": foil.name, "source": foil["foil_source"].name, "vertices": len(foil.data.vertices),
     "keys": [b.name for b in key.key_blocks], "relative": key.use_relative,
     "animated": [f.data_path for f in fcurves],
     "frames": [bpy.context.scene.frame_start, bpy.context.scene.frame_end],

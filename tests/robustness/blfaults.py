@@ -26,7 +26,8 @@ def assert_consistent(foils_expected: dict | None = None) -> None:
     assert not [o.name for o in bpy.data.objects if job.PREVIEW_PROP in o], "a preview is left"
     assert not [m.name for m in bpy.data.meshes if m.users == 0], "orphan meshes"
     assert not [a.name for a in bpy.data.actions if a.users == 0], "orphan actions"
-    foils = {o.name: o.get("foil_source") for o in bpy.data.objects if "foil_iterations" in o}
+    foils = {o.name: getattr(o.get("foil_source"), "name", None)  # an ID pointer to the source
+             for o in bpy.data.objects if "foil_iterations" in o}
     assert foils == (foils_expected or {}), foils
     for name in foils:
         obj = bpy.data.objects[name]
