@@ -91,7 +91,7 @@ def _load_source(args):
             if obj is None:
                 raise ValueError(f"{path} has no active object; name one with --object NAME")
         return obj
-    from .core.pointio import read_points
+    from .core.fileio.pointio import read_points
     points = read_points(path)
     bpy.ops.wm.read_homefile(use_empty=True)
     name = os.path.splitext(os.path.basename(path))[0]
