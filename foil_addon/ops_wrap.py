@@ -188,8 +188,7 @@ class WrapOperator:
 
 
 class FOIL_OT_wrap(WrapOperator, bpy.types.Operator):
-    """Wrap the source in a closed foil that contracts onto its points, with the contraction as
-    shape-key animation"""
+    """Wrap the source in a closed foil that contracts onto its points, as a shape-key animation"""
 
     bl_idname = "foil.wrap"
     bl_label = "Wrap in Foil"

@@ -48,7 +48,7 @@ def _param_annotations() -> dict:
         if spec.nullable:
             annotations[spec.auto_name] = BoolProperty(
                 name="Auto", default=spec.default is None,
-                description=f"Derive {spec.label.lower()} from the cloud (FoilParams.{spec.name} = None)")
+                description="Derive the value from the cloud")
             annotations[spec.name] = _value_property(
                 spec, spec.default if spec.default is not None else spec.manual)
         else:

@@ -5,10 +5,9 @@
         # replace what is between <!-- params:start --> and <!-- params:end -->, and, when
         # bench/summary.md exists, what is between <!-- bench:start --> and <!-- bench:end -->
 
-Field names, defaults, docstrings and the paper's section groups come from ``FoilParams`` itself
-(through ``foil_addon.paramspec``, the same reading the panel and the command line use, no bpy);
-units come from ``paramspec.UI``. Only the paper's symbol for each field is written here (a field
-without one shows "—"), so a field the core adds or renames appears on the next run.
+Names, defaults, descriptions, units, paper symbols and groups are the metadata declared once
+on each ``FoilParams`` field (read through ``foil_addon.paramspec``, as the panel and both command
+lines do; no bpy), so a field the core adds or renames appears on the next run.
 """
 
 from __future__ import annotations
@@ -26,26 +25,6 @@ from foil_addon import paramspec  # noqa: E402  (reads core/params.py; no bpy)
 START, END = "<!-- params:start -->", "<!-- params:end -->"
 BENCH_START, BENCH_END = "<!-- bench:start -->", "<!-- bench:end -->"
 BENCH_SUMMARY = REPO / "bench" / "summary.md"   # written by bench/run.py
-
-#: the paper's notation for the fields that have one
-PAPER_SYMBOLS = {
-    "resolution": "N (Fibonacci lattice)",
-    "subdivisions": "subdivide(f)",
-    "margin": "R (sphere radius)",
-    "pressure": "p",
-    "stiffness": "k_ij",
-    "mass": "m_i",
-    "rest_length_ratio": "L_ij",
-    "damping": "c",
-    "time_step": "Δt",
-    "integrator": "explicit Euler (Section 2.2)",
-    "snapping_tolerance": "*snapping_tolerance* (d_snap)",
-    "distance_factor_strength": "*distance_factor_strength*",
-    "smoothing": "λ",
-    "min_angle": "θ_min",
-    "epsilon": "ε",
-}
-
 
 def _cell(text: str) -> str:
     text = re.sub(r"``([^`]+)``", r"`\1`", str(text))  # reST literals to Markdown
@@ -74,13 +53,15 @@ def _effect(spec) -> str:
 
 
 def table() -> str:
-    lines = ["| Parameter | Paper | Default | Unit | Effect |", "| --- | --- | --- | --- | --- |"]
+    lines = ["| Parameter | Paper | Default | Range | Unit | Effect |",
+             "| --- | --- | --- | --- | --- | --- |"]
     for title, reference, specs in paramspec.groups():
         group = f"**{title}**" + (f" ({reference})" if reference else "")
-        lines.append(f"| {group} | | | | |")
+        lines.append(f"| {group} | | | | | |")
         for spec in specs:
-            lines.append(f"| `{spec.name}` | {_cell(PAPER_SYMBOLS.get(spec.name, '—'))} | "
-                         f"{_default(spec)} | {_cell(_unit(spec))} | {_effect(spec)} |")
+            lines.append(f"| `{spec.name}` | {_cell(spec.meta.paper or '—')} | "
+                         f"{_default(spec)} | {_cell(spec.meta.describe_range() or '—')} | "
+                         f"{_cell(_unit(spec))} | {_effect(spec)} |")
     return "\n".join(lines)
 
 

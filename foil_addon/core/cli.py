@@ -1,44 +1,29 @@
 """Command line: ``python -m foil_addon.core IN -o OUT [--pressure P ...]``.
 
 One option per FoilParams field, generated from the dataclass so the two never drift; the help
-text is each field's docstring. Bad input prints ``error: ...`` and exits with status 2.
+text is each field's metadata (description, unit, allowed values). Bad input prints
+``error: ...`` and exits with status 2.
 """
 
 from __future__ import annotations
 
 import argparse
-import ast
 import dataclasses
-import inspect
 import sys
 import time
-import typing
 from pathlib import Path
 
-from .params import INTEGRATORS, FoilParams
+from .params import KINDS, FoilParams, meta
 from .fileio.pointio import MESH_SUFFIXES, POINT_SUFFIXES, read_points, write_mesh
 
 
-def _field_docs() -> dict:
-    """Attribute docstrings of FoilParams (the string literal after each field)."""
-    try:
-        tree = ast.parse(inspect.getsource(FoilParams))
-    except (OSError, TypeError, SyntaxError):
-        return {}
-    body = tree.body[0].body
-    docs = {}
-    for node, after in zip(body, body[1:]):
-        if (isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name)
-                and isinstance(after, ast.Expr) and isinstance(after.value, ast.Constant)
-                and isinstance(after.value.value, str)):
-            docs[node.target.id] = " ".join(after.value.value.split())
-    return docs
-
-
-def _base_type(hint):
-    """int, float, bool or str from a hint such as ``int | None``."""
-    args = [a for a in typing.get_args(hint) if a is not type(None)]
-    return args[0] if args else hint
+def _help(name: str, default) -> str:
+    """A field's description, allowed values and default, from its metadata."""
+    info = meta(name)
+    allowed = info.describe_range()
+    unit = f" [{info.unit}]" if info.unit else ""
+    text = f"{info.doc}{unit}" + (f" Allowed: {allowed}." if allowed else "")
+    return f"{text} (default: {default})".replace("%", "%%")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -50,17 +35,16 @@ def build_parser() -> argparse.ArgumentParser:
                         help=f"mesh file to write ({' '.join(MESH_SUFFIXES)})")
     parser.add_argument("-q", "--quiet", action="store_true", help="do not print the summary")
     group = parser.add_argument_group("foil parameters (FoilParams; unset = its default)")
-    hints = typing.get_type_hints(FoilParams)
-    docs = _field_docs()
     for f in dataclasses.fields(FoilParams):
-        kind = _base_type(hints[f.name])
+        kind, _nullable = KINDS[f.name]
         option = "--" + f.name.replace("_", "-")
-        text = f"{docs.get(f.name, '')} (default: {f.default})".replace("%", "%%")
+        text = _help(f.name, f.default)
         if kind is bool:
             group.add_argument(option, action=argparse.BooleanOptionalAction,
                                default=argparse.SUPPRESS, help=text)
-        elif f.name == "integrator":
-            group.add_argument(option, choices=INTEGRATORS, default=argparse.SUPPRESS, help=text)
+        elif meta(f.name).choices:
+            group.add_argument(option, choices=meta(f.name).choices, default=argparse.SUPPRESS,
+                               help=text)
         else:
             group.add_argument(option, type=kind, default=argparse.SUPPRESS, help=text,
                                metavar=f.name.upper())

@@ -13,7 +13,6 @@ def test_every_field_has_a_property_and_ui_metadata(empty_file):
     settings = bpy.context.scene.foil
     for f in fields(FoilParams):
         assert hasattr(settings, f.name), f.name
-        assert f.name in paramspec.UI, f"add units/ranges for new FoilParams field {f.name!r}"
         spec = paramspec.BY_NAME[f.name]
         assert spec.doc, f"FoilParams.{f.name} has no docstring for its tooltip"
         if spec.nullable:
@@ -45,7 +44,7 @@ def test_settings_round_trip(empty_file):
 
 def test_groups_follow_the_paper():
     titles = [t for t, _r, _s in paramspec.groups()]
-    assert titles[:6] == ["Foil", "Physics", "Constraints", "Smoothing and refinement",
+    assert titles[:6] == ["Foil", "Physics", "Constraints", "Smoothing and Refinement",
                           "Convergence", "Recording"]
 
 
@@ -77,3 +76,36 @@ def test_cli_options_come_from_fields():
     assert p == FoilParams(pressure=2.0, epsilon=None, self_collision=False, resolution=300)
     args = parser.parse_args(["in.ply", "-o", "o.blend", "--preset", "Quick preview", "--mass", "3"])
     assert cli.params_from_args(args) == presets.preset_params("Quick preview").replace(mass=3.0)
+
+
+def _texts():
+    """(where, label, description) of every operator, panel and property the add-on registers."""
+    import foil_addon
+    out = []
+    for cls in foil_addon.classes():
+        if issubclass(cls, bpy.types.Operator):
+            module, name = cls.bl_idname.split(".")
+            rna = getattr(getattr(bpy.ops, module), name).get_rna_type()
+        elif issubclass(cls, bpy.types.PropertyGroup):
+            rna = cls.bl_rna
+        else:
+            out.append((cls.__name__, getattr(cls, "bl_label", ""), ""))
+            continue
+        out.append((cls.__name__, rna.name, rna.description))
+        out += [(cls.__name__, p.name, p.description) for p in rna.properties
+                if p.identifier != "rna_type"]
+    return out
+
+
+def test_labels_are_title_case_and_tooltips_plain_text(empty_file):
+    """Blender's style: Title Case labels, one-line plain-text descriptions (no reST markup)."""
+    small = {"a", "an", "and", "as", "at", "by", "for", "from", "in", "of", "on", "or", "per",
+             "the", "to"}
+    texts = _texts()
+    assert len(texts) > 40
+    for where, label, description in texts:
+        assert "``" not in description and "\n" not in description and "  " not in description, \
+            (where, label, description)
+        words = label.split()
+        assert all(w in small or not w[0].isalpha() or w[0].isupper() for w in words[1:]) \
+            and (not words or not words[0][0].isalpha() or words[0][0].isupper()), (where, label)

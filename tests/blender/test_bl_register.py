@@ -47,6 +47,6 @@ def test_sidebar_has_a_subpanel_per_paper_group(addon):
     labels = {cls.bl_label for cls in panel.classes}
     for title, _ref, _specs in paramspec.groups():
         assert title in labels
-    for expected in ("Foil", "Physics", "Constraints", "Smoothing and refinement", "Convergence",
+    for expected in ("Foil", "Physics", "Constraints", "Smoothing and Refinement", "Convergence",
                      "Recording"):
         assert expected in labels
