@@ -9,6 +9,7 @@ The simulation is ``core`` (NumPy/SciPy, no bpy); everything else here is the Bl
 - ``api``        ``create_foil_object``, ``points_from_object``, ``wrap_object`` for scripts
 - ``job``        one running wrap (simulation, live preview, progress)
 - ``ops_wrap``   the ``foil.wrap`` operator (modal in the UI, to the end in scripts / background)
+- ``finalize``, ``ops_finalize``  the final surface for exporters (``foil.apply_final_shape``)
 - ``ops_presets``, ``presets``  named parameter sets (presets.json)
 - ``panel``      the "Foil" sidebar tab
 - ``cli``        ``blender -b --command foil ...``
@@ -23,8 +24,9 @@ from __future__ import annotations
 
 def classes() -> tuple:
     """Every Blender class, in registration order (unregistered in reverse)."""
-    from . import ops_presets, ops_wrap, panel, props
-    return (*props.classes, *ops_wrap.classes, *ops_presets.classes, *panel.classes)
+    from . import ops_finalize, ops_presets, ops_wrap, panel, props
+    return (*props.classes, *ops_wrap.classes, *ops_finalize.classes, *ops_presets.classes,
+            *panel.classes)
 
 
 def register() -> None:

@@ -31,7 +31,7 @@ import math
 import bpy
 import numpy as np
 
-from . import meshio
+from . import finalize, meshio
 from .core import FoilParams, WrapResult, wrap
 from .source import SourceError, points_from_object
 
@@ -160,7 +160,7 @@ def create_foil_object(context_or_collection, result: WrapResult, name: str, *,
                        frames_per_iteration: float = 0.25, animation_frames: int | None = None,
                        stride: int = 1, frame_start=None, fit_frame_range: bool = True,
                        source=None, source_name: str | None = None, matrix=None,
-                       animate: bool = True, scene=None):
+                       animate: bool = True, animated_copy: bool = False, scene=None):
     """Add one mesh object for ``result`` (world-space) and return it (see the module docstring).
 
     ``context_or_collection``: a Context (the object goes into its collection, becomes active and
@@ -171,7 +171,9 @@ def create_foil_object(context_or_collection, result: WrapResult, name: str, *,
     frames, or ``frames_per_iteration`` per simulation iteration when that is None;
     ``fit_frame_range`` sets the scene's frame range to it and goes to its end (the panel's
     default leaves the timeline alone). ``stride`` keeps every n-th frame as a
-    shape key; ``animate=False`` writes the final state only, without shape keys.
+    shape key; ``animate=False`` writes the final state only, without shape keys;
+    ``animated_copy`` keeps the object final and the animation on a copy that exporters never see
+    (``finalize.apply_final_shape``).
     """
     collection, scene, view_layer = _collection_and_scene(context_or_collection, scene)
     if source is None and source_name is not None:
@@ -200,6 +202,8 @@ def create_foil_object(context_or_collection, result: WrapResult, name: str, *,
         raise
     if source is not None:
         obj[SOURCE_PROP] = source  # an ID pointer: follows renames
+    if animated_copy and finalize.is_animated_foil(obj):
+        finalize.apply_final_shape(obj, scene, keep_animation=True)
     if view_layer is not None:
         _select_only(obj, view_layer)
     return obj

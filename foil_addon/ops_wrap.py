@@ -60,7 +60,8 @@ def playback_from_settings(settings, scene=None) -> dict:
     frames = {"SCENE": max(1, scene.frame_end - scene.frame_start),
               "LENGTH": settings.animation_length, "ITERATIONS": None}[settings.animation_timing]
     return dict(frames_per_iteration=settings.frames_per_iteration, animation_frames=frames,
-                stride=settings.playback_stride, fit_frame_range=settings.fit_frame_range)
+                stride=settings.playback_stride, fit_frame_range=settings.fit_frame_range,
+                animate=settings.result != "FINAL", animated_copy=settings.result == "BOTH")
 
 
 class WrapOperator:

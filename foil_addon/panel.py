@@ -7,7 +7,7 @@ import re
 
 import bpy
 
-from . import job, paramspec, props, source
+from . import finalize, job, paramspec, props, source
 from .core import budget
 from .ops_wrap import FOIL_OT_wrap, resolve_source, why_not_wrappable
 
@@ -61,8 +61,24 @@ class FOIL_PT_main(_FoilPanel, bpy.types.Panel):
             for line in _wrap(settings.last_summary, 40):
                 box.label(text=line)
         col = layout.column(heading="Output")
+        col.prop(settings, "result")
         col.prop(settings, "replace_previous")
         col.prop(settings, "on_cancel")
+        _draw_export(layout, context)
+
+
+def _draw_export(layout, context) -> None:
+    """What exporters get from the active foil, and the button that gives them the final shape."""
+    obj = getattr(context, "active_object", None)
+    note = finalize.export_note(obj, context.scene)
+    if note is None:
+        return
+    box = layout.box()
+    first, *rest = _wrap(note, 40)
+    box.label(text=first, icon="EXPORT")
+    for line in rest:
+        box.label(text=line)
+    box.operator("foil.apply_final_shape", icon="CHECKMARK")
 
 
 def _estimate(context, settings) -> str | None:

@@ -83,6 +83,15 @@ _SETTINGS_ANNOTATIONS = {
     "fit_frame_range": BoolProperty(
         name="Set Frame Range", default=False,
         description="Set the scene's frame range to the contraction and go to its last frame"),
+    "result": EnumProperty(
+        name="Result", default="ANIMATION",
+        items=[("ANIMATION", "Animation", "Shape keys play the contraction; exporters and "
+                "modifiers get the shape at the current frame"),
+               ("FINAL", "Final Mesh Only", "The final foil alone, no shape keys: exporters get "
+                "it at every frame and the file stays small"),
+               ("BOTH", "Final Mesh + Animated Copy", "The foil is final; the animation is kept "
+                "on a copy in the Foil Animations collection, which exporters do not see")],
+        description="What the wrap adds: the animation, the final mesh, or both"),
     "replace_previous": BoolProperty(
         name="Replace Previous Foil", default=False,
         description="Delete the foil made earlier from the same source before adding the new one"),
