@@ -12,6 +12,7 @@ The simulation is ``core`` (NumPy/SciPy, no bpy); everything else here is the Bl
 - ``finalize``, ``ops_finalize``  the final surface for exporters (``foil.apply_final_shape``)
 - ``ops_presets``, ``presets``  named parameter sets (presets.json)
 - ``panel``      the "Foil" sidebar tab
+- ``menus``      "Wrap in Foil" in the Object and right-click menus
 - ``cli``        ``blender -b --command foil ...``
 - ``handlers``   stop running wraps when a file is loaded
 
@@ -32,19 +33,21 @@ def classes() -> tuple:
 def register() -> None:
     import bpy
 
-    from . import cli, handlers, props
+    from . import cli, handlers, menus, props
     for cls in classes():
         bpy.utils.register_class(cls)
     props.register_properties()
     handlers.register()
     cli.register()
+    menus.register()
 
 
 def unregister() -> None:
     import bpy
 
-    from . import cli, handlers, job, props
+    from . import cli, handlers, job, menus, props
     job.stop_all("the Foil add-on was disabled")
+    menus.unregister()
     cli.unregister()
     handlers.unregister()
     props.unregister_properties()

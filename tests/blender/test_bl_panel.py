@@ -35,6 +35,9 @@ class Layout:
     def operator_menu_enum(self, idname, prop, **kwargs):
         self.operator(idname)
 
+    def separator(self, **kwargs):
+        pass
+
     def label(self, text="", **kwargs):
         self.log.append(("label", text))
 
@@ -112,3 +115,11 @@ def test_the_estimate_counts_the_evaluated_points(empty_file):
     obj.modifiers.new("Array", "ARRAY").count = 3
     text = panel._estimate(bpy.context, bpy.context.scene.foil)
     assert text.startswith("Estimate: 36 points")
+
+
+def test_menu_entries_name_operators_that_exist(empty_file):
+    from foil_addon import menus
+    for _menu, draw in menus.MENUS:
+        log = []
+        draw(type("Self", (), {"layout": Layout(log)})(), bpy.context)
+        assert ("operator", "foil.wrap") in log

@@ -3,7 +3,7 @@
 import bpy
 
 import foil_addon
-from foil_addon import cli, handlers
+from foil_addon import cli, handlers, menus
 
 
 def _state():
@@ -15,6 +15,9 @@ def _state():
         **{f"handler_{name}": handler in getattr(bpy.app.handlers, name)
            for name, handler in handlers.HANDLERS},
         cli=cli._handle is not None,
+        menus=menus.installed(),
+        menu_entry_any=any(draw in getattr(bpy.types, menu)._dyn_ui_initialize()
+                           for menu, draw in menus.MENUS),
     )
 
 
