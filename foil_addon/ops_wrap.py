@@ -97,7 +97,7 @@ class WrapOperator:
         settings = context.scene.foil
         try:
             source = resolve_source(context, self.source)
-            params = props.params_from_settings(settings)
+            params = props.params_from_settings(settings, source)  # Detail Size is sized on it
             job = WrapJob(context, source, params, playback=playback_from_settings(settings),
                           replace_previous=settings.replace_previous)
         except ValueError as exc:  # SourceError is one; the core raises ValueError for bad input

@@ -1,5 +1,7 @@
-"""The "Foil" tab of the 3D Viewport sidebar: source, Wrap button, progress, one sub-panel per
-parameter group of the paper (generated from ``paramspec.groups()``), playback and output."""
+"""The "Foil" tab of the 3D Viewport sidebar: source, Wrap button, estimate and progress, the
+artist's controls (Detail Size, animation length), output and what exporters get; the paper's
+parameters in an Advanced sub-panel, one child per group (generated from ``paramspec.groups()``).
+"""
 
 from __future__ import annotations
 
@@ -30,16 +32,7 @@ class FOIL_PT_main(_FoilPanel, bpy.types.Panel):
         settings = context.scene.foil
         status = context.window_manager.foil_status
         running = status.running and bool(job.RUNNING)  # a status saved mid-run is not a run
-        col = layout.column()
-        col.prop(settings, "source")
-        problem = why_not_wrappable(context)
-        if problem is not None:
-            first, *rest = _wrap(problem, 40)
-            col.label(text=first, icon="ERROR")
-            for line in rest:
-                col.label(text=line)
-        elif settings.source is None:
-            col.label(text=f"Will wrap: {resolve_source(context).name}", icon="OBJECT_DATA")
+        problem = _draw_source(layout.column(), context, settings)
         row = layout.row(align=True)
         row.operator_menu_enum("foil.apply_preset", "preset", text="Presets", icon="PRESET")
         row = layout.row()
@@ -49,22 +42,57 @@ class FOIL_PT_main(_FoilPanel, bpy.types.Panel):
         if not running and problem is None and (estimate := _estimate(context, settings)):
             for line in _wrap(estimate, 40):
                 layout.label(text=line)
-        if running:
-            box = layout.box()
-            if hasattr(box, "progress"):
-                box.progress(factor=status.progress, type="BAR", text=f"{status.progress:.0%}")
-            for line in _wrap(status.text.removeprefix("Foil: "), 40):
-                box.label(text=line)
-        elif settings.last_summary:
-            box = layout.box()
-            box.label(text="Last run", icon="INFO")
-            for line in _wrap(settings.last_summary, 40):
-                box.label(text=line)
+        _draw_status(layout, settings, status, running)
+        _draw_artist_controls(layout.column(), settings)
         col = layout.column(heading="Output")
         col.prop(settings, "result")
         col.prop(settings, "replace_previous")
         col.prop(settings, "on_cancel")
         _draw_export(layout, context)
+
+
+def _draw_source(col, context, settings) -> str | None:
+    """Source, and what will be wrapped or why nothing can be; returns the problem or None."""
+    col.prop(settings, "source")
+    problem = why_not_wrappable(context)
+    if problem is not None:
+        first, *rest = _wrap(problem, 40)
+        col.label(text=first, icon="ERROR")
+        for line in rest:
+            col.label(text=line)
+    elif settings.source is None:
+        col.label(text=f"Will wrap: {resolve_source(context).name}", icon="OBJECT_DATA")
+    return problem
+
+
+def _draw_status(layout, settings, status, running: bool) -> None:
+    if running:
+        box = layout.box()
+        if hasattr(box, "progress"):
+            box.progress(factor=status.progress, type="BAR", text=f"{status.progress:.0%}")
+        for line in _wrap(status.text.removeprefix("Foil: "), 40):
+            box.label(text=line)
+    elif settings.last_summary:
+        box = layout.box()
+        box.label(text="Last Run", icon="INFO")
+        for line in _wrap(settings.last_summary, 40):
+            box.label(text=line)
+
+
+def _draw_artist_controls(col, settings) -> None:
+    """What an artist sets: how fine the foil is and how long the contraction plays."""
+    col.use_property_split = True
+    col.use_property_decorate = False
+    row = col.row(align=True)
+    row.prop(settings, "detail_size_auto", text="", icon="AUTO")
+    sub = row.row(align=True)
+    sub.active = not settings.detail_size_auto
+    sub.prop(settings, "detail_size")
+    col.prop(settings, "animation_timing")
+    sub = col.column()
+    sub.active = settings.animation_timing == "LENGTH"
+    sub.prop(settings, "animation_length")
+    col.prop(settings, "fit_frame_range")
 
 
 def _draw_export(layout, context) -> None:
@@ -86,8 +114,9 @@ def _estimate(context, settings) -> str | None:
     not read: cheap to draw); None when there is nothing to estimate."""
     try:
         obj = settings.source or resolve_source(context)
-        count = source.point_count(obj, context.evaluated_depsgraph_get())
-        params = props.params_from_settings(settings)
+        depsgraph = context.evaluated_depsgraph_get()
+        count = source.point_count(obj, depsgraph)
+        params = props.params_from_settings(settings, obj, depsgraph)
     except (ValueError, AttributeError, ReferenceError):
         return None
     if count < 4:
@@ -99,7 +128,16 @@ def _estimate(context, settings) -> str | None:
     except ValueError:       # refused: show what it would have needed
         est = budget.estimate(count, params, shape_keys=True)
         warning = " - over the limit: decimate, or lower target vertices or max frames"
-    return f"Estimate: {est.describe()}{warning}"
+    return f"Estimate: {est.describe()}{warning}. {_shape_key_size(settings, est)}"
+
+
+def _shape_key_size(settings, est) -> str:
+    """What the shape keys will add to the .blend file (Final Mesh Only adds none)."""
+    if settings.result == "FINAL":
+        return "Final mesh only: no shape keys in the .blend."
+    keys = 1 + -(-est.frames // max(1, settings.playback_stride))
+    size = keys * est.vertices * budget.SHAPE_KEY_BYTES_PER_VERTEX
+    return f"Shape keys: {keys} keys, about {size / (1 << 20):.1f} MiB in the .blend."
 
 
 def _wrap(text: str, width: int) -> list[str]:
@@ -124,6 +162,17 @@ def _draw_spec(layout, settings, spec: paramspec.ParamSpec) -> None:
         layout.prop(settings, spec.name)
 
 
+class FOIL_PT_advanced(_FoilPanel, bpy.types.Panel):
+    """The paper's parameters, one sub-panel per group (the artist's controls are above)."""
+
+    bl_label = "Advanced"
+    bl_parent_id = "FOIL_PT_main"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        self.layout.label(text="The paper's parameters, by section")
+
+
 def _group_panel(title: str, reference: str, specs: list[paramspec.ParamSpec], extra=()):
     slug = re.sub(r"\W+", "_", title.lower()).strip("_")
 
@@ -140,12 +189,11 @@ def _group_panel(title: str, reference: str, specs: list[paramspec.ParamSpec], e
             col.label(text=f"Paper: {reference}")
 
     return type(f"FOIL_PT_{slug}", (_FoilPanel, bpy.types.Panel), {
-        "bl_label": title, "bl_parent_id": "FOIL_PT_main", "bl_options": {"DEFAULT_CLOSED"},
+        "bl_label": title, "bl_parent_id": "FOIL_PT_advanced", "bl_options": {"DEFAULT_CLOSED"},
         "draw": draw, "__doc__": f"Foil parameters: {title}"})
 
 
-PLAYBACK = ("animation_timing", "animation_length", "frames_per_iteration", "playback_stride",
-            "fit_frame_range")
+PLAYBACK = ("frames_per_iteration", "playback_stride")
 
 
 def _group_panels():
@@ -156,4 +204,4 @@ def _group_panels():
     return tuple(panels)
 
 
-classes = (FOIL_PT_main, *_group_panels())
+classes = (FOIL_PT_main, FOIL_PT_advanced, *_group_panels())

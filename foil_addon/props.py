@@ -13,7 +13,7 @@ import bpy
 from bpy.props import (BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty,
                        StringProperty)
 
-from . import paramspec
+from . import detail, paramspec
 from .core.params import FoilParams
 
 SOURCE_TYPES = {"MESH", "POINTCLOUD"}
@@ -61,6 +61,14 @@ _SETTINGS_ANNOTATIONS = {
         name="Source", type=bpy.types.Object, poll=_source_poll,
         description="Mesh or point cloud to wrap (its evaluated geometry, in world space). "
                     "Empty: the active object"),
+    "detail_size": FloatProperty(
+        name="Detail Size", default=0.05, min=1e-6, soft_min=1e-4, soft_max=10.0, precision=4,
+        subtype="DISTANCE", step=1,
+        description="About how long the foil's edges are, in scene units (sets Target Vertices "
+                    "from the source's size)"),
+    "detail_size_auto": BoolProperty(
+        name="Auto", default=True,
+        description="Derive the detail from the cloud's point spacing"),
     "animation_timing": EnumProperty(
         name="Timing", default="SCENE",
         items=[("SCENE", "Scene Range", "The contraction fills the scene's frame range, which "
@@ -119,14 +127,20 @@ class FoilStatus(bpy.types.PropertyGroup):
     text: StringProperty(name="Status", default="", options={"SKIP_SAVE"})
 
 
-def params_from_settings(settings) -> FoilParams:
-    """FoilParams from a ``FoilSettings``; ValueError (from the core) names a bad value."""
+def params_from_settings(settings, source=None, depsgraph=None) -> FoilParams:
+    """FoilParams from a ``FoilSettings``; ValueError (from the core) names a bad value. A Detail
+    Size set by hand replaces Target Vertices (and Subdivisions), sized on ``source``."""
     values = {}
     for spec in paramspec.SPECS:
         if spec.nullable and getattr(settings, spec.auto_name):
             values[spec.name] = None
         else:
             values[spec.name] = getattr(settings, spec.name)
+    if not settings.detail_size_auto and source is not None:
+        depsgraph = depsgraph if depsgraph is not None else bpy.context.evaluated_depsgraph_get()
+        area = detail.surface_area_guess(detail.world_box_size(source, depsgraph))
+        values.update(subdivisions=None,
+                      target_vertices=detail.target_vertices(area, settings.detail_size))
     return paramspec.params_from_values(values)
 
 

@@ -72,7 +72,9 @@ def test_all_panels_draw(empty_file, running):
     from foil_addon import paramspec
     for spec in paramspec.SPECS:
         assert spec.name in drawn and (not spec.nullable or spec.auto_name in drawn)
-    for name in ("source", "frames_per_iteration", "playback_stride", "replace_previous", "on_cancel"):
+    for name in ("source", "frames_per_iteration", "playback_stride", "replace_previous", "on_cancel",
+                 "detail_size", "detail_size_auto", "animation_timing", "animation_length",
+                 "fit_frame_range", "result"):
         assert name in drawn and name in settings.bl_rna.properties
 
 
@@ -123,3 +125,12 @@ def test_menu_entries_name_operators_that_exist(empty_file):
         log = []
         draw(type("Self", (), {"layout": Layout(log)})(), bpy.context)
         assert ("operator", "foil.wrap") in log
+
+
+@pytest.mark.parametrize("result, expect", [("ANIMATION", "Shape keys: "), ("BOTH", "Shape keys: "),
+                                            ("FINAL", "no shape keys")])
+def test_the_estimate_says_what_the_shape_keys_add_to_the_file(empty_file, result, expect):
+    mesh_object("Box", paper_box())
+    bpy.context.scene.foil.result = result
+    text = panel._estimate(bpy.context, bpy.context.scene.foil)
+    assert expect in text and ("MiB in the .blend" in text) == (result != "FINAL")
