@@ -13,6 +13,7 @@ The simulation is ``core`` (NumPy/SciPy, no bpy); everything else here is the Bl
 - ``ops_presets``, ``presets``  named parameter sets (presets.json)
 - ``panel``      the "Foil" sidebar tab
 - ``menus``      "Wrap in Foil" in the Object and right-click menus
+- ``prefs``      add-on preferences: memory ceiling, threads
 - ``cli``        ``blender -b --command foil ...``
 - ``handlers``   stop running wraps when a file is loaded
 
@@ -25,17 +26,18 @@ from __future__ import annotations
 
 def classes() -> tuple:
     """Every Blender class, in registration order (unregistered in reverse)."""
-    from . import ops_finalize, ops_presets, ops_wrap, panel, props
-    return (*props.classes, *ops_wrap.classes, *ops_finalize.classes, *ops_presets.classes,
-            *panel.classes)
+    from . import ops_finalize, ops_presets, ops_wrap, panel, prefs, props
+    return (*prefs.classes, *props.classes, *ops_wrap.classes, *ops_finalize.classes,
+            *ops_presets.classes, *panel.classes)
 
 
 def register() -> None:
     import bpy
 
-    from . import cli, handlers, menus, props
+    from . import cli, handlers, menus, prefs, props
     for cls in classes():
         bpy.utils.register_class(cls)
+    prefs.apply()
     props.register_properties()
     handlers.register()
     cli.register()
@@ -45,8 +47,9 @@ def register() -> None:
 def unregister() -> None:
     import bpy
 
-    from . import cli, handlers, job, menus, props
+    from . import cli, handlers, job, menus, prefs, props
     job.stop_all("the Foil add-on was disabled")
+    prefs.restore()
     menus.unregister()
     cli.unregister()
     handlers.unregister()

@@ -9,7 +9,7 @@ import re
 
 import bpy
 
-from . import finalize, job, paramspec, props, source
+from . import finalize, job, paramspec, prefs, props, source
 from .core import budget
 from .ops_wrap import FOIL_OT_wrap, resolve_source, why_not_wrappable
 
@@ -122,7 +122,7 @@ def _estimate(context, settings) -> str | None:
     if count < 4:
         return None
     try:
-        est = budget.check_memory(count, params, shape_keys=True)
+        est = budget.check_memory(count, params, shape_keys=True, ceiling=prefs.ceiling())
         warning = (f" - fewer frames ({est.max_frames}) to fit memory"
                    if est.max_frames < params.max_frames else "")
     except ValueError:       # refused: show what it would have needed
