@@ -10,7 +10,7 @@ The simulation is ``core`` (NumPy/SciPy, no bpy); everything else here is the Bl
 - ``job``        one running wrap (simulation, live preview, progress)
 - ``ops_wrap``   the ``foil.wrap`` operator (modal in the UI, to the end in scripts / background)
 - ``finalize``, ``ops_finalize``  the final surface for exporters (``foil.apply_final_shape``)
-- ``ops_presets``, ``presets``  named parameter sets (presets.json)
+- ``ops_presets``, ``presets``  shipped parameter sets (presets.json) and the user's own
 - ``panel``      the "Foil" sidebar tab
 - ``menus``      "Wrap in Foil" in the Object and right-click menus
 - ``prefs``      add-on preferences: memory ceiling, threads
@@ -34,10 +34,11 @@ def classes() -> tuple:
 def register() -> None:
     import bpy
 
-    from . import cli, handlers, menus, prefs, props
+    from . import cli, handlers, menus, ops_presets, prefs, props
     for cls in classes():
         bpy.utils.register_class(cls)
     prefs.apply()
+    ops_presets.register_preset_path()
     props.register_properties()
     handlers.register()
     cli.register()
@@ -47,9 +48,10 @@ def register() -> None:
 def unregister() -> None:
     import bpy
 
-    from . import cli, handlers, job, menus, prefs, props
+    from . import cli, handlers, job, menus, ops_presets, prefs, props
     job.stop_all("the Foil add-on was disabled")
     prefs.restore()
+    ops_presets.unregister_preset_path()
     menus.unregister()
     cli.unregister()
     handlers.unregister()

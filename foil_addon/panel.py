@@ -9,7 +9,7 @@ import re
 
 import bpy
 
-from . import finalize, job, paramspec, prefs, props, source
+from . import finalize, job, ops_presets, paramspec, prefs, props, source
 from .core import budget
 from .ops_wrap import FOIL_OT_wrap, resolve_source, why_not_wrappable
 
@@ -33,8 +33,7 @@ class FOIL_PT_main(_FoilPanel, bpy.types.Panel):
         status = context.window_manager.foil_status
         running = status.running and bool(job.RUNNING)  # a status saved mid-run is not a run
         problem = _draw_source(layout.column(), context, settings)
-        row = layout.row(align=True)
-        row.operator_menu_enum("foil.apply_preset", "preset", text="Presets", icon="PRESET")
+        ops_presets.draw_preset_row(layout)
         row = layout.row()
         row.scale_y = 1.5
         row.enabled = not running and problem is None

@@ -31,6 +31,11 @@ class Layout:
         module, op = idname.split(".")
         assert hasattr(getattr(bpy.ops, module), op), idname
         self.log.append(("operator", idname))
+        return type("OperatorProperties", (), {})()  # the caller may set properties on it
+
+    def menu(self, idname, **kwargs):
+        assert hasattr(bpy.types, idname), idname
+        self.log.append(("menu", idname))
 
     def operator_menu_enum(self, idname, prop, **kwargs):
         self.operator(idname)

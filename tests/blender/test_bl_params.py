@@ -93,7 +93,7 @@ def _texts():
             continue
         out.append((cls.__name__, rna.name, rna.description))
         out += [(cls.__name__, p.name, p.description) for p in rna.properties
-                if p.identifier != "rna_type"]
+                if p.identifier != "rna_type" and not p.is_hidden]
     return out
 
 
