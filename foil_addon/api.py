@@ -33,10 +33,11 @@ import numpy as np
 
 from . import finalize, meshio
 from .core import FoilParams, WrapResult, wrap
-from .source import SourceError, points_from_object
+from .source import SourceError, points_from_object, points_from_objects
 
 __all__ = ["FIXED_GROUP", "SOURCE_PROP", "SourceError", "create_foil_object", "foil_name", "foils_of",
-           "keyframe_times", "source_of", "playback_indices", "points_from_object", "remove_foils", "remove_object",
+           "keyframe_times", "source_of", "playback_indices", "points_from_object", "points_from_objects",
+           "remove_foils", "remove_object",
            "summary", "wrap_object"]
 
 SOURCE_PROP = "foil_source"
@@ -247,15 +248,17 @@ def remove_foils(source) -> int:
 
 
 def wrap_object(obj, params: FoilParams | None = None, *, context=None, name: str | None = None,
-                replace_previous: bool = False, depsgraph=None, callback=None, **playback):
-    """Wrap ``obj`` to the end and add its foil; returns (foil object, WrapResult).
+                replace_previous: bool = False, depsgraph=None, callback=None, extra_sources=(),
+                **playback):
+    """Wrap ``obj`` (and ``extra_sources`` with it, as one cloud) to the end and add its foil,
+    in ``obj``'s frame; returns (foil object, WrapResult).
 
     ``playback`` takes ``create_foil_object``'s keywords (frames_per_iteration, stride, ...).
     Raises SourceError or ValueError with a message for the user.
     """
     context = context if context is not None else bpy.context
     depsgraph = depsgraph if depsgraph is not None else context.evaluated_depsgraph_get()
-    points = points_from_object(obj, depsgraph)
+    points = points_from_objects([obj, *extra_sources], depsgraph)
     result = wrap(points, params, callback=callback)
     if replace_previous:
         remove_foils(obj)

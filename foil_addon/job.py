@@ -38,8 +38,9 @@ class _Handle:
 
 class WrapJob:
     def __init__(self, context, source, params: FoilParams, *, playback: dict,
-                 replace_previous: bool = False):
-        points = api.points_from_object(source, context.evaluated_depsgraph_get())  # SourceError
+                 replace_previous: bool = False, extra_sources=()):
+        points = api.points_from_objects([source, *extra_sources],  # SourceError
+                                         context.evaluated_depsgraph_get())
         # ValueError naming the bad parameter, or saying how to fit the memory ceiling (before
         # anything big is allocated)
         self.sim = FoilSimulation(points, params, shape_keys=True)

@@ -38,6 +38,16 @@ def resolve_source(context, name: str = ""):
     return api.source_of(obj) or obj
 
 
+def extra_sources(context, primary) -> list:
+    """The other selected point objects wrapped with ``primary`` when Selected as One Cloud is
+    on (foils and the preview are never part of a cloud)."""
+    if primary is None or not context.scene.foil.combine_selected:
+        return []
+    selected = getattr(context, "selected_objects", None) or []
+    return [o for o in selected if o != primary and source_problem(o) is None
+            and api.source_of(o) is None and "foil_iterations" not in o and "foil_preview" not in o]
+
+
 def interactive() -> bool:
     """Blender with a UI (poll is strict there; scripts run headless pass ``source``)."""
     return not bpy.app.background
@@ -99,7 +109,8 @@ class WrapOperator:
             source = resolve_source(context, self.source)
             params = props.params_from_settings(settings, source)  # Detail Size is sized on it
             job = WrapJob(context, source, params, playback=playback_from_settings(settings),
-                          replace_previous=settings.replace_previous)
+                          replace_previous=settings.replace_previous,
+                          extra_sources=extra_sources(context, source))
         except ValueError as exc:  # SourceError is one; the core raises ValueError for bad input
             self._say("ERROR", f"Foil: {exc}")
             return None

@@ -11,7 +11,7 @@ import bpy
 
 from . import finalize, job, ops_presets, paramspec, prefs, props, source
 from .core import budget
-from .ops_wrap import FOIL_OT_wrap, resolve_source, why_not_wrappable
+from .ops_wrap import FOIL_OT_wrap, extra_sources, resolve_source, why_not_wrappable
 
 
 class _FoilPanel:
@@ -59,8 +59,13 @@ def _draw_source(col, context, settings) -> str | None:
         col.label(text=first, icon="ERROR")
         for line in rest:
             col.label(text=line)
-    elif settings.source is None:
-        col.label(text=f"Will wrap: {resolve_source(context).name}", icon="OBJECT_DATA")
+    else:
+        primary = resolve_source(context)
+        others = extra_sources(context, primary)
+        if settings.source is None or others:
+            more = f" + {len(others)} selected" if others else ""
+            col.label(text=f"Will wrap: {primary.name}{more}", icon="OBJECT_DATA")
+    col.prop(settings, "combine_selected")
     return problem
 
 
@@ -114,7 +119,7 @@ def _estimate(context, settings) -> str | None:
     try:
         obj = settings.source or resolve_source(context)
         depsgraph = context.evaluated_depsgraph_get()
-        count = source.point_count(obj, depsgraph)
+        count = sum(source.point_count(o, depsgraph) for o in [obj, *extra_sources(context, obj)])
         params = props.params_from_settings(settings, obj, depsgraph)
     except (ValueError, AttributeError, ReferenceError):
         return None

@@ -100,6 +100,10 @@ _SETTINGS_ANNOTATIONS = {
                ("BOTH", "Final Mesh + Animated Copy", "The foil is final; the animation is kept "
                 "on a copy in the Foil Animations collection, which exporters do not see")],
         description="What the wrap adds: the animation, the final mesh, or both"),
+    "combine_selected": BoolProperty(
+        name="Selected as One Cloud", default=False,
+        description="Wrap the other selected mesh and point cloud objects with the source, as "
+                    "one cloud (the foil takes the source's transform)"),
     "replace_previous": BoolProperty(
         name="Replace Previous Foil", default=False,
         description="Delete the foil made earlier from the same source before adding the new one"),

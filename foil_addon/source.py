@@ -137,28 +137,52 @@ def point_count(obj, depsgraph) -> int:
     return _geometry_count(geometry, depsgraph)
 
 
-def points_from_object(obj, depsgraph=None) -> np.ndarray:
-    """(N, 3) float64 world-space points of ``obj``'s evaluated geometry; SourceError if unusable."""
+def _world_points(obj, depsgraph) -> np.ndarray:
+    """World-space points of one source, checked for everything but their number."""
     if (problem := source_problem(obj)) is not None:
         raise SourceError(problem)
-    name, kind = obj.name, obj.type
-    if depsgraph is None:
-        depsgraph = bpy.context.evaluated_depsgraph_get()
+    name = obj.name
     local = local_points(obj, depsgraph)
-    count = len(local)
-    if count == 0:
-        what = "vertices" if kind == "MESH" else "points"
-        raise SourceError(f"'{name}' has no {what} (after modifiers and geometry nodes); "
-                          "nothing to wrap.")
-    if count < MIN_POINTS:
-        raise SourceError(f"'{name}' has only {count} point(s); Foil needs at least {MIN_POINTS}.")
     bad = ~np.isfinite(local).all(axis=1)
     if bad.any():
-        raise SourceError(f"'{name}' has {int(bad.sum())} of {count} points with NaN or infinite "
-                          f"coordinates (first: index {int(np.flatnonzero(bad)[0])}); fix or "
-                          "delete them first.")
+        raise SourceError(f"'{name}' has {int(bad.sum())} of {len(local)} points with NaN or "
+                          f"infinite coordinates (first: index {int(np.flatnonzero(bad)[0])}); "
+                          "fix or delete them first.")
     matrix = np.array(obj.evaluated_get(depsgraph).matrix_world, dtype=np.float64)
     world = local @ matrix[:3, :3].T + matrix[:3, 3]
     if not np.isfinite(world).all():
         raise SourceError(f"'{name}' has a non-finite world transform; check its scale and parents.")
+    return world
+
+
+def _check_count(count: int, subject: str, verb: str = "has", noun: str = "points") -> None:
+    if count == 0:
+        raise SourceError(f"{subject} {verb} no {noun} (after modifiers and geometry nodes); "
+                          "nothing to wrap.")
+    if count < MIN_POINTS:
+        raise SourceError(f"{subject} {verb} only {count} point(s); Foil needs at least "
+                          f"{MIN_POINTS}.")
+
+
+def points_from_object(obj, depsgraph=None) -> np.ndarray:
+    """(N, 3) float64 world-space points of ``obj``'s evaluated geometry; SourceError if unusable."""
+    if depsgraph is None:
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+    world = _world_points(obj, depsgraph)
+    _check_count(len(world), f"'{obj.name}'", noun="vertices" if obj.type == "MESH" else "points")
+    return world
+
+
+def points_from_objects(objects, depsgraph=None) -> np.ndarray:
+    """The points of several objects as one cloud, in world space (each may have few points; all
+    together need ``MIN_POINTS``)."""
+    objects = list(objects)
+    if len(objects) == 1:
+        return points_from_object(objects[0], depsgraph)
+    if depsgraph is None:
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+    chunks = [_world_points(obj, depsgraph) for obj in objects]
+    world = np.concatenate(chunks) if chunks else np.zeros((0, 3))
+    names = ", ".join(f"'{o.name}'" for o in objects[:3]) + (" ..." if len(objects) > 3 else "")
+    _check_count(len(world), names or "The selection", verb="have" if objects else "has")
     return world

@@ -159,3 +159,29 @@ def test_the_timeline_is_kept_unless_asked(empty_file, timing, fit, expect_range
     key = bpy.data.objects["Box_foil"].data.shape_keys
     points = meshio._fcurves_of(key.animation_data).find("eval_time").keyframe_points
     assert (points[0].co[0], points[-1].co[0]) == expect_keys
+
+
+def test_selected_objects_wrapped_as_one_cloud(empty_file):
+    from foil_addon import panel
+    left = mesh_object("Left", paper_box())
+    right = mesh_object("Right", paper_box())
+    right.location = (2.6, 0.0, 0.0)
+    bpy.context.view_layer.update()
+    for obj in (left, right):
+        obj.select_set(True)
+    bpy.context.view_layer.objects.active = left
+    settings = bpy.context.scene.foil
+    settings.combine_selected = True
+    set_params(bpy.context.scene, resolution=162, subdivisions=1, max_iterations=800)
+    assert panel._estimate(bpy.context, settings).startswith("Estimate: 24 points")
+    assert bpy.ops.foil.wrap() == {"FINISHED"}
+    foils = [o for o in bpy.data.objects if "foil_iterations" in o]
+    assert len(foils) == 1 and api.source_of(foils[0]) == left
+    foil = foils[0]
+    assert (edge_face_counts(foil.data) == 2).all()
+    m = np.array(foil.matrix_world)
+    final = meshio.read_positions(foil.data).astype(np.float64) @ m[:3, :3].T + m[:3, 3]
+    assert final[:, 0].max() > 3.0 and final[:, 0].min() < -0.5, "one foil spans both boxes"
+    cloud = np.vstack([paper_box(), paper_box() + [2.6, 0, 0]])
+    nearest = np.min(np.linalg.norm(cloud[:, None] - final[None], axis=2), axis=1)
+    assert nearest.max() < 0.3
