@@ -31,7 +31,7 @@ import math
 import bpy
 import numpy as np
 
-from . import finalize, meshio
+from . import attributes, finalize, meshio
 from .core import FoilParams, WrapResult, wrap
 from .source import SourceError, points_from_object, points_from_objects
 
@@ -143,6 +143,15 @@ def _fill_foil_object(obj, result, scene, *, animate, chosen, iterations, frames
     obj["foil_params"] = _json_params(result.params)
 
 
+def _carry_attributes(obj, result, sources) -> None:
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    try:
+        cloud = points_from_objects(sources, depsgraph)
+    except (SourceError, ReferenceError):  # the source went away during a run: no colours
+        return
+    attributes.carry(obj, sources, cloud, np.asarray(result.vertices, dtype=np.float64), depsgraph)
+
+
 def _select_only(obj, view_layer) -> None:
     """Make ``obj`` the selected active object, unless the active one is in Edit (or another
     non-Object) mode: switching the active object would strand it there."""
@@ -161,7 +170,8 @@ def create_foil_object(context_or_collection, result: WrapResult, name: str, *,
                        frames_per_iteration: float = 0.25, animation_frames: int | None = None,
                        stride: int = 1, frame_start=None, fit_frame_range: bool = True,
                        source=None, source_name: str | None = None, matrix=None,
-                       animate: bool = True, animated_copy: bool = False, scene=None):
+                       animate: bool = True, animated_copy: bool = False,
+                       carry_attributes: bool = True, extra_sources=(), scene=None):
     """Add one mesh object for ``result`` (world-space) and return it (see the module docstring).
 
     ``context_or_collection``: a Context (the object goes into its collection, becomes active and
@@ -174,7 +184,8 @@ def create_foil_object(context_or_collection, result: WrapResult, name: str, *,
     default leaves the timeline alone). ``stride`` keeps every n-th frame as a
     shape key; ``animate=False`` writes the final state only, without shape keys;
     ``animated_copy`` keeps the object final and the animation on a copy that exporters never see
-    (``finalize.apply_final_shape``).
+    (``finalize.apply_final_shape``). ``carry_attributes`` gives each vertex the colours and
+    other point attributes of its nearest point of ``source`` and ``extra_sources``.
     """
     collection, scene, view_layer = _collection_and_scene(context_or_collection, scene)
     if source is None and source_name is not None:
@@ -195,6 +206,8 @@ def create_foil_object(context_or_collection, result: WrapResult, name: str, *,
                           frames_per_iteration=frames_per_iteration,
                           animation_frames=animation_frames, fit_frame_range=fit_frame_range,
                           to_local=to_local)
+        if carry_attributes and source is not None:
+            _carry_attributes(obj, result, [source, *extra_sources])
         if to_local is not None:
             obj.matrix_world = matrix.copy() if hasattr(matrix, "copy") else matrix
         collection.objects.link(obj)
@@ -262,7 +275,8 @@ def wrap_object(obj, params: FoilParams | None = None, *, context=None, name: st
     result = wrap(points, params, callback=callback)
     if replace_previous:
         remove_foils(obj)
-    foil = create_foil_object(context, result, name or foil_name(obj.name), source=obj, **playback)
+    foil = create_foil_object(context, result, name or foil_name(obj.name), source=obj,
+                              extra_sources=extra_sources, **playback)
     return foil, result
 
 

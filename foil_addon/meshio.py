@@ -116,7 +116,8 @@ def write_vertex_group(obj, name: str, mask: np.ndarray):
 
 
 _ATTRIBUTE_FIELDS = {"FLOAT": ("value", np.float32), "INT": ("value", np.int32),
-                     "BOOLEAN": ("value", bool), "FLOAT_VECTOR": ("vector", np.float32)}
+                     "BOOLEAN": ("value", bool), "FLOAT_VECTOR": ("vector", np.float32),
+                     "FLOAT_COLOR": ("color", np.float32), "BYTE_COLOR": ("color", np.float32)}
 
 
 def write_attribute(mesh, name: str, values: np.ndarray, kind: str = "FLOAT", domain: str = "POINT"):

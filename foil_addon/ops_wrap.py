@@ -71,7 +71,8 @@ def playback_from_settings(settings, scene=None) -> dict:
               "LENGTH": settings.animation_length, "ITERATIONS": None}[settings.animation_timing]
     return dict(frames_per_iteration=settings.frames_per_iteration, animation_frames=frames,
                 stride=settings.playback_stride, fit_frame_range=settings.fit_frame_range,
-                animate=settings.result != "FINAL", animated_copy=settings.result == "BOTH")
+                animate=settings.result != "FINAL", animated_copy=settings.result == "BOTH",
+                carry_attributes=settings.carry_attributes)
 
 
 class WrapOperator:
@@ -108,9 +109,10 @@ class WrapOperator:
         try:
             source = resolve_source(context, self.source)
             params = props.params_from_settings(settings, source)  # Detail Size is sized on it
-            job = WrapJob(context, source, params, playback=playback_from_settings(settings),
-                          replace_previous=settings.replace_previous,
-                          extra_sources=extra_sources(context, source))
+            others = extra_sources(context, source)
+            playback = {**playback_from_settings(settings), "extra_sources": others}
+            job = WrapJob(context, source, params, playback=playback,
+                          replace_previous=settings.replace_previous, extra_sources=others)
         except ValueError as exc:  # SourceError is one; the core raises ValueError for bad input
             self._say("ERROR", f"Foil: {exc}")
             return None

@@ -45,6 +45,7 @@ class FOIL_PT_main(_FoilPanel, bpy.types.Panel):
         _draw_artist_controls(layout.column(), settings)
         col = layout.column(heading="Output")
         col.prop(settings, "result")
+        col.prop(settings, "carry_attributes")
         col.prop(settings, "replace_previous")
         col.prop(settings, "on_cancel")
         _draw_export(layout, context)

@@ -100,6 +100,10 @@ _SETTINGS_ANNOTATIONS = {
                ("BOTH", "Final Mesh + Animated Copy", "The foil is final; the animation is kept "
                 "on a copy in the Foil Animations collection, which exporters do not see")],
         description="What the wrap adds: the animation, the final mesh, or both"),
+    "carry_attributes": BoolProperty(
+        name="Carry Colours", default=True,
+        description="Give each foil vertex the colour and other point attributes of its nearest "
+                    "cloud point"),
     "combine_selected": BoolProperty(
         name="Selected as One Cloud", default=False,
         description="Wrap the other selected mesh and point cloud objects with the source, as "
