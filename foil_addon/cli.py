@@ -50,6 +50,9 @@ def build_parser() -> argparse.ArgumentParser:
     play.add_argument("--stride", type=int, default=1,
                       help="a shape key of every n-th recorded frame (default 1)")
     play.add_argument("--no-animation", action="store_true", help="final mesh only, no shape keys")
+    play.add_argument("--fit-frame-range", action=argparse.BooleanOptionalAction, default=None,
+                      help="set the scene's frame range to the contraction (default: yes for a "
+                           "point file, no for a .blend, whose timeline is kept)")
     for title, ref, specs in paramspec.groups():
         group = parser.add_argument_group(f"{title} ({ref})" if ref else title)
         for spec in specs:
@@ -118,6 +121,8 @@ def main(argv: list[str]) -> int:
         foil, result = api.wrap_object(
             source, params, name=args.name, frames_per_iteration=args.frames_per_iteration,
             stride=args.stride, animate=not args.no_animation,
+            fit_frame_range=(args.fit_frame_range if args.fit_frame_range is not None
+                             else not args.input.lower().endswith(".blend")),
             callback=_progress_printer(params.max_iterations))
         print("foil:", api.summary(result, foil, time.perf_counter() - started))
         if not result.converged:

@@ -43,6 +43,22 @@ def test_blend_with_object(empty_file, tmp_path):
     assert api.foils_of("Scan") == [foil] and not api.foils_of("Other")
 
 
+@pytest.mark.parametrize("extra, expect", [([], (7, 90)), (["--fit-frame-range"], None)])
+def test_a_blend_keeps_its_timeline_unless_asked(empty_file, tmp_path, extra, expect):
+    mesh_object("Scan", paper_box())
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = 7, 90
+    src_file, out = tmp_path / "timeline.blend", tmp_path / "timeline_foil.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(src_file))
+    assert cli.main([str(src_file), "--object", "Scan", "-o", str(out), *extra, *FAST]) == 0
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    scene = bpy.context.scene
+    if expect is None:
+        assert scene.frame_start == 7 and scene.frame_end != 90
+    else:
+        assert (scene.frame_start, scene.frame_end) == expect
+
+
 @pytest.mark.parametrize("argv, message", [
     (["missing.ply", "-o", "x.blend"], "input file not found"),
     (["{blend}", "--object", "Nope", "-o", "x.blend"], "has no object named 'Nope'"),
