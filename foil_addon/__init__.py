@@ -2,9 +2,11 @@
 
 The simulation is ``core`` (NumPy/SciPy, no bpy); everything else here is the Blender side:
 
-- ``paramspec``  what the UI and the command line know about each ``FoilParams`` field (no bpy)
+- ``paramspec``  how the UI and the command line word each ``FoilParams`` field's metadata (no bpy)
 - ``props``      the ``Scene.foil`` settings generated from ``FoilParams``
-- ``source``     points from an object's evaluated geometry, in world space
+- ``source``     points from objects' evaluated geometry (Edit Mode, instances), in world space
+- ``detail``     Detail Size (scene units) to the core's target vertex count
+- ``attributes`` colours and point attributes carried to the foil from the nearest point
 - ``meshio``     meshes, shape keys, F-curves, vertex groups and attributes from NumPy, in bulk
 - ``api``        ``create_foil_object``, ``points_from_object``, ``wrap_object`` for scripts
 - ``job``        one running wrap (simulation, live preview, progress)

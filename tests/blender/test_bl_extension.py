@@ -76,6 +76,13 @@ INSTALL_SCRIPT = textwrap.dedent("""
         assert bpy.ops.foil.wrap() == {"FINISHED"}
         foil = bpy.data.objects["Box_foil"]
         print("FOIL", len(foil.data.vertices), len(foil.data.shape_keys.key_blocks))
+        prefs = bpy.context.preferences.addons[module].preferences
+        assert prefs.threads == 0 and abs(prefs.memory_ceiling_gib - 2.0) < 1e-6
+        assert bpy.ops.foil.add_preset(name="Mine") == {"FINISHED"}
+        user = bpy.utils.extension_path_user(module)
+        assert os.path.isfile(os.path.join(user, "presets", "foil", "Mine.py")), user
+        assert not os.path.exists(os.path.join(os.path.dirname(pkg.__file__), "presets"))
+        print("PRESET", user)
         with open("cloud.xyz", "w") as fh:
             fh.write("\\n".join(" ".join(map(str, p)) for p in corners + dents))
         code = pkg.foil_addon.cli.main(["cloud.xyz", "-o", "cloud_foil.blend", "--resolution", "42",
@@ -100,3 +107,4 @@ def test_installs_and_wraps_in_a_fresh_blender(extension_zip, tmp_path):
     addon_line = next(line for line in proc.stdout.splitlines() if line.startswith("ADDON"))
     assert str(tmp_path / "home") in addon_line, "runs from the installed copy, not the source tree"
     assert "FOIL" in proc.stdout and "CLI 0" in proc.stdout
+    assert "PRESET" in proc.stdout, "preferences and a user preset in the extension's user folder"
