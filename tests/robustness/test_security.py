@@ -63,7 +63,9 @@ def test_the_manifest_declares_only_the_files_permission_the_command_uses():
     assert set(permissions) <= {"files"}, f"undeclared use or unused permission: {permissions}"
     writers = [p for p in ADDON_FILES if re.search(r"save_as_mainfile|write_mesh\(|open\([^)]*['\"]w",
                                                     p.read_text(encoding="utf-8"))]
-    # files are written only by the command line (to the path the user gave) and the core's IO
-    assert {p.name for p in writers} <= {"cli.py", "pointio.py", "plyio.py"}, writers
+    # files are written only by the command line (to the path the user gave), the core's IO and
+    # the user's presets (into the extension's own user folder, Blender's place for it)
+    assert {p.name for p in writers} <= {"cli.py", "pointio.py", "plyio.py", "ops_presets.py"}, \
+        writers
     assert ("files" in permissions) == bool(writers)
     assert "network" not in permissions
