@@ -36,11 +36,12 @@ from .core import FoilParams, WrapResult, wrap
 from .source import SourceError, points_from_object, points_from_objects
 
 __all__ = ["FIXED_GROUP", "SOURCE_PROP", "SourceError", "create_foil_object", "foil_name", "foils_of",
-           "keyframe_times", "source_of", "playback_indices", "points_from_object", "points_from_objects",
+           "is_foil", "keyframe_times", "source_of", "playback_indices", "points_from_object", "points_from_objects",
            "remove_foils", "remove_object",
            "summary", "wrap_object"]
 
 SOURCE_PROP = "foil_source"
+FOIL_MARK = "foil_iterations"  # every foil object has it (its iteration count)
 FIXED_GROUP = "foil_fixed"
 EVAL_TIME_STEP = 10.0  # Blender's eval_time distance between consecutive absolute shape keys
 
@@ -135,7 +136,7 @@ def _fill_foil_object(obj, result, scene, *, animate, chosen, iterations, frames
     meshio.write_attribute(mesh, "foil_travel", np.linalg.norm(last - first, axis=1))
     snapped = result.snapped_point if result.snapped_point is not None else np.full(len(fixed), -1)
     meshio.write_attribute(mesh, "foil_snapped_point", snapped, kind="INT")
-    obj["foil_iterations"] = int(result.iterations)
+    obj[FOIL_MARK] = int(result.iterations)
     obj["foil_converged"] = bool(result.converged)
     obj["foil_collapses"] = int(result.collapses)
     obj["foil_edge_flips"] = int(result.edge_flips)
@@ -221,6 +222,10 @@ def create_foil_object(context_or_collection, result: WrapResult, name: str, *,
     if view_layer is not None:
         _select_only(obj, view_layer)
     return obj
+
+
+def is_foil(obj) -> bool:
+    return obj is not None and FOIL_MARK in obj
 
 
 def source_of(foil):

@@ -31,12 +31,15 @@ def surface_area_guess(size) -> float:
     return float(np.sqrt(box * ellipsoid_area(size)))
 
 
-def world_box_size(obj, depsgraph) -> np.ndarray:
-    """Edge lengths of ``obj``'s evaluated bounding box in world space."""
-    obj_eval = obj.evaluated_get(depsgraph)
-    corners = np.array([tuple(c) for c in obj_eval.bound_box], dtype=np.float64)
-    m = np.array(obj_eval.matrix_world, dtype=np.float64)
-    world = corners @ m[:3, :3].T + m[:3, 3]
+def world_box_size(objects, depsgraph) -> np.ndarray:
+    """Edge lengths of the world-space box around ``objects``' evaluated bounding boxes."""
+    corners = []
+    for obj in objects:
+        obj_eval = obj.evaluated_get(depsgraph)
+        local = np.array([tuple(c) for c in obj_eval.bound_box], dtype=np.float64)
+        m = np.array(obj_eval.matrix_world, dtype=np.float64)
+        corners.append(local @ m[:3, :3].T + m[:3, 3])
+    world = np.concatenate(corners)
     return world.max(axis=0) - world.min(axis=0)
 
 

@@ -17,8 +17,8 @@ ANIMATIONS_COLLECTION = "Foil Animations"
 
 
 def is_animated_foil(obj) -> bool:
-    return (obj is not None and obj.type == "MESH" and "foil_iterations" in obj
-            and obj.data.shape_keys is not None)
+    from .api import is_foil  # api imports this module
+    return is_foil(obj) and obj.type == "MESH" and obj.data.shape_keys is not None
 
 
 def _animations_collection(scene):

@@ -15,7 +15,7 @@ import bpy
 from bpy.props import StringProperty
 
 from . import api, props
-from .job import WrapJob
+from .job import PREVIEW_PROP, WrapJob
 from .source import SourceError, source_problem
 
 TICK_BUDGET = 0.030     # seconds of simulation per timer tick
@@ -45,7 +45,7 @@ def extra_sources(context, primary) -> list:
         return []
     selected = getattr(context, "selected_objects", None) or []
     return [o for o in selected if o != primary and source_problem(o) is None
-            and api.source_of(o) is None and "foil_iterations" not in o and "foil_preview" not in o]
+            and not api.is_foil(o) and PREVIEW_PROP not in o]
 
 
 def interactive() -> bool:
@@ -108,8 +108,9 @@ class WrapOperator:
         settings = context.scene.foil
         try:
             source = resolve_source(context, self.source)
-            params = props.params_from_settings(settings, source)  # Detail Size is sized on it
             others = extra_sources(context, source)
+            params = props.params_from_settings(settings, [source, *others])  # Detail Size
+
             playback = {**playback_from_settings(settings), "extra_sources": others}
             job = WrapJob(context, source, params, playback=playback,
                           replace_previous=settings.replace_previous, extra_sources=others)

@@ -120,8 +120,9 @@ def _estimate(context, settings) -> str | None:
     try:
         obj = settings.source or resolve_source(context)
         depsgraph = context.evaluated_depsgraph_get()
-        count = sum(source.point_count(o, depsgraph) for o in [obj, *extra_sources(context, obj)])
-        params = props.params_from_settings(settings, obj, depsgraph)
+        sources = [obj, *extra_sources(context, obj)]
+        count = sum(source.point_count(o, depsgraph) for o in sources)
+        params = props.params_from_settings(settings, sources, depsgraph)
     except (ValueError, AttributeError, ReferenceError):
         return None
     if count < 4:

@@ -135,18 +135,20 @@ class FoilStatus(bpy.types.PropertyGroup):
     text: StringProperty(name="Status", default="", options={"SKIP_SAVE"})
 
 
-def params_from_settings(settings, source=None, depsgraph=None) -> FoilParams:
+def params_from_settings(settings, sources=(), depsgraph=None) -> FoilParams:
     """FoilParams from a ``FoilSettings``; ValueError (from the core) names a bad value. A Detail
-    Size set by hand replaces Target Vertices (and Subdivisions), sized on ``source``."""
+    Size set by hand replaces Target Vertices (and Subdivisions), sized on ``sources`` (an
+    object or a list: what will be wrapped)."""
     values = {}
     for spec in paramspec.SPECS:
         if spec.nullable and getattr(settings, spec.auto_name):
             values[spec.name] = None
         else:
             values[spec.name] = getattr(settings, spec.name)
-    if not settings.detail_size_auto and source is not None:
+    sources = [sources] if isinstance(sources, bpy.types.ID) else [s for s in sources if s]
+    if not settings.detail_size_auto and sources:
         depsgraph = depsgraph if depsgraph is not None else bpy.context.evaluated_depsgraph_get()
-        area = detail.surface_area_guess(detail.world_box_size(source, depsgraph))
+        area = detail.surface_area_guess(detail.world_box_size(sources, depsgraph))
         values.update(subdivisions=None,
                       target_vertices=detail.target_vertices(area, settings.detail_size))
     return paramspec.params_from_values(values)
