@@ -145,12 +145,15 @@ def _fill_foil_object(obj, result, scene, *, animate, chosen, iterations, frames
 
 
 def _carry_attributes(obj, result, sources) -> None:
+    """Colours are a nicety: a source that went away or changed during a run costs them (said in
+    the object's foil_message), never the foil."""
     depsgraph = bpy.context.evaluated_depsgraph_get()
     try:
         cloud = points_from_objects(sources, depsgraph)
-    except (SourceError, ReferenceError):  # the source went away during a run: no colours
-        return
-    attributes.carry(obj, sources, cloud, np.asarray(result.vertices, dtype=np.float64), depsgraph)
+        attributes.carry(obj, sources, cloud, np.asarray(result.vertices, dtype=np.float64),
+                         depsgraph)
+    except (ValueError, ReferenceError, RuntimeError, KeyError) as exc:
+        obj["foil_message"] = f"{obj.get('foil_message', '')}; colours not carried: {exc}".lstrip("; ")
 
 
 def _select_only(obj, view_layer) -> None:
