@@ -63,6 +63,8 @@ def test_point_cloud_object(empty_file):
     assert cloud.type == "POINTCLOUD"
     pts = points_from_object(cloud, depsgraph())
     assert pts.shape == (12, 3)
+    from foil_addon.source import point_count
+    assert point_count(cloud, depsgraph()) == 12  # what the panel's estimate counts
     assert np.allclose(np.sort(pts, axis=0), np.sort(paper_box() + [0, 0, 5], axis=0), atol=1e-6)
 
 
@@ -72,6 +74,8 @@ def test_geometry_nodes_points_on_a_mesh_object(empty_file):
     carrier.modifiers.new("Points", "NODES").node_group = _points_node_group(box)
     pts = points_from_object(carrier, depsgraph())
     assert pts.shape == (12, 3)
+    from foil_addon.source import point_count
+    assert point_count(carrier, depsgraph()) == 12  # the mesh has none: its points component
 
 
 def test_wrap_a_point_cloud_object(empty_file):
