@@ -114,10 +114,12 @@ def fitted_note(params: FoilParams, est: Estimate) -> str:
 
 
 def check_memory(n_points: int, params: FoilParams | None = None, *,
-                 ceiling: int = DEFAULT_CEILING, shape_keys: bool = False) -> Estimate:
-    """The estimate, with fewer frames if that alone fits ``ceiling``; else ValueError (before
-    anything is allocated) saying how to fit."""
+                 ceiling: int | None = None, shape_keys: bool = False) -> Estimate:
+    """The estimate, with fewer frames if that alone fits ``ceiling`` (None: ``DEFAULT_CEILING``
+    as it is now, which the add-on's preferences set); else ValueError (before anything is
+    allocated) saying how to fit."""
     params = params or FoilParams()
+    ceiling = DEFAULT_CEILING if ceiling is None else ceiling
     est = estimate(n_points, params, shape_keys=shape_keys)
     if est.total <= ceiling:
         return est

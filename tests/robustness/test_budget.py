@@ -25,6 +25,15 @@ def test_the_ceiling_is_a_keyword_and_the_hint_matches_the_cause():
     assert budget.check_memory(10_000, long_recording, ceiling=100 * budget.GIB).frames == 2001
 
 
+def test_the_ceiling_set_at_run_time_reaches_the_simulation(monkeypatch):
+    """The add-on's preferences set DEFAULT_CEILING after import; FoilSimulation must see it."""
+    points = np.random.default_rng(0).normal(size=(2_000, 3))
+    FoilSimulation(points, FoilParams(target_vertices=20_000))
+    monkeypatch.setattr(budget, "DEFAULT_CEILING", 10 * 2**20)
+    with pytest.raises(ValueError, match="10 MiB allowed"):
+        FoilSimulation(points, FoilParams(target_vertices=20_000))
+
+
 def test_a_recording_too_big_for_the_ceiling_keeps_fewer_frames():
     long_recording = FoilParams(target_vertices=200_000, max_iterations=4000, max_frames=2000)
     est = budget.check_memory(10_000, long_recording)
