@@ -568,6 +568,22 @@ def write_contact_sheet(images: list[tuple[Path, str]], path: Path, title: str) 
     return path
 
 
+def write_animation(images: list[Path], path: Path, seconds_per_frame: float = 0.6) -> Path | None:
+    """The renders in order as a looping GIF (the last held three times as long): the README's
+    picture of a contraction."""
+    try:
+        from PIL import Image
+    except ImportError:  # Pillow comes with matplotlib
+        return None
+    if not images:
+        return None
+    frames = [Image.open(image).convert("RGB").quantize(256) for image in images]
+    durations = [int(1000 * seconds_per_frame)] * (len(frames) - 1) + [int(3000 * seconds_per_frame)]
+    frames[0].save(path, save_all=True, append_images=frames[1:], duration=durations, loop=0,
+                   optimize=True)
+    return path
+
+
 # -- the run ----------------------------------------------------------------------------------------
 @dataclass
 class Report:
@@ -711,6 +727,7 @@ def _run(scene: DemoScene, args) -> Report:
                         mean_step=windowed_step(result, window), window=window)
     write_csv(result.stats, out / "diagnostics.csv")
     sheet = write_contact_sheet(images, out / "contact_sheet.png", f"{scene.title}")
+    animation = write_animation([p for p, _ in images], out / "contraction.gif")
 
     checks["shape keys replay the iterations"] = playback_error <= PLAYBACK_TOL * diag
     values["playback_error"] = playback_error
@@ -724,7 +741,8 @@ def _run(scene: DemoScene, args) -> Report:
                   frames_per_iteration=fpi, total_seconds=time.perf_counter() - started,
                   files=sorted(p.name for p in [blend, out / "diagnostics.csv", *plots,
                                                 *(p for p, _ in images), out / "final_closeup.png",
-                                                *([sheet] if sheet else [])]))
+                                                *([sheet] if sheet else []),
+                                                *([animation] if animation else [])]))
     return Report(values, checks)
 
 

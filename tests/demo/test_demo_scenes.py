@@ -63,6 +63,9 @@ def test_paper_box_scene_end_to_end(tmp_path):
         assert png_size(out / name) == (WIDTH, HEIGHT), name
     for name in ("contact_sheet.png", "max_displacement.png", "mean_nn_distance.png"):
         assert png_size(out / name)[0] > 100, name
+    from PIL import Image
+    with Image.open(out / "contraction.gif") as gif:
+        assert gif.size == (WIDTH, HEIGHT) and gif.n_frames == len(renders) - 1, "one per render"
 
     with open(out / "diagnostics.csv", newline="") as handle:
         rows = list(csv.DictReader(handle))
