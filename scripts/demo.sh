@@ -11,7 +11,7 @@ status=0
 "$FOIL_PY" demo_scenes/run_all.py --out "$OUT" "$@" || status=$?
 echo
 echo "Demo results are in $OUT/<scene>/: <scene>.blend (open it and press play), iteration_*.png,"
-echo "final*.png, contact_sheet.png, max_displacement.png, mean_nn_distance.png, diagnostics.csv."
+echo "final*.png, contact_sheet.png, contraction.gif, max_displacement.png, mean_nn_distance.png, diagnostics.csv."
 if [ "$status" -ne 0 ]; then
   echo "Some scene failed its checks (see the table above and $OUT/summary.md)." >&2
 fi
