@@ -1,0 +1,90 @@
+"""How far a wrap has come and how long it has left: levels planned, iterations typical per level
+and the measured time per iteration, so the bar reaches 100% when the run ends, never going back.
+
+A run is ``plan.subdivisions + 1`` levels, coarse to fine; each is expected to take the iterations
+typical of its place from the finest (``TYPICAL_ITERATIONS``, measured with bench/bench_levels.py
+on the benchmark's clouds). A level's time per iteration is measured while it runs; a level not
+reached yet is priced from the latest measured one, scaled by its planned vertices to the power
+``COST_EXPONENT`` (a step costs less than linearly more on a bigger foil: fixed overheads).
+Shown by tests/core/test_progress.py.
+"""
+
+from __future__ import annotations
+
+from math import ceil
+
+from .levels import Plan, planned_vertices
+
+# Iterations a level takes, from the finest back (the last entry stands for every coarser level).
+# bench/bench_levels.py at 2k (6 clouds, 2 levels) and 20k (6 clouds, 3 levels): see BENCH_LEVELS.
+TYPICAL_ITERATIONS = (80, 100, 60)
+COST_EXPONENT = 0.8     # seconds per iteration grow as planned vertices ** this, level to level
+OVERRUN = 0.15          # a level past its typical count is expected to go on this share longer
+MEASURED_AFTER = 2      # iterations of a level before its own time per iteration is used
+BEFORE_END = 0.99       # the fraction shown is at most this until the run says it is done
+
+
+class ProgressEstimate:
+    """Fed one ``update(info, seconds)`` per step (``info``: the step's StepInfo, ``seconds``: how
+    long it took); ``fraction`` (0..1, never decreasing, 1.0 exactly when ``info.done``) and
+    ``eta`` (seconds left, None until a step was timed) follow."""
+
+    def __init__(self, plan: Plan, max_iterations: int):
+        self.levels = plan.subdivisions + 1
+        self.vertices = [planned_vertices(plan, i) for i in range(self.levels)]
+        self.max_iterations = max_iterations
+        self.iteration = 0
+        self.level = 0
+        self.level_iterations = 0          # iterations of the current level so far
+        self.level_seconds = 0.0
+        self.seconds = 0.0                 # all steps so far
+        self.cost: float | None = None     # seconds per iteration, measured on a foil of
+        self.cost_vertices = 1             # this many vertices (the latest level timed)
+        self.fraction = 0.0
+        self.eta: float | None = None
+        self.done = False
+
+    def typical(self, level: int) -> int:
+        back = self.levels - 1 - level
+        return TYPICAL_ITERATIONS[min(back, len(TYPICAL_ITERATIONS) - 1)]
+
+    def update(self, info, seconds: float) -> None:
+        """One step seen. The step that ends a level reports the next level: its time and
+        iteration count go to the level it ran on, its vertex count to the next."""
+        if self.done:
+            return
+        self.seconds += seconds
+        self.level_seconds += seconds
+        self.level_iterations += 1
+        self.iteration = info.iteration
+        if self.cost is None or self.level_iterations >= MEASURED_AFTER:
+            self.cost = self.level_seconds / self.level_iterations
+            self.cost_vertices = self.vertices[self.level]
+        if info.level != self.level:
+            self.level, self.level_iterations, self.level_seconds = info.level, 0, 0.0
+        self.vertices[self.level] = max(1, info.n_vertices)   # what it has (splits add some)
+        if info.done:
+            self.done, self.fraction, self.eta = True, 1.0, 0.0
+            return
+        self.eta = self.remaining_seconds()
+        total = self.seconds + self.eta
+        if total > 0:
+            self.fraction = max(self.fraction, min(BEFORE_END, self.seconds / total))
+
+    def remaining_iterations(self) -> list[int]:
+        """Iterations still expected on each level from the current one on, within the run's
+        ``max_iterations`` (where the run stops, wherever it is)."""
+        left = max(0, self.max_iterations - self.iteration)
+        out = []
+        for level in range(self.level, self.levels):
+            done = self.level_iterations if level == self.level else 0
+            want = max(self.typical(level) - done, ceil(OVERRUN * done), 1)
+            out.append(min(want, left))
+            left -= out[-1]
+        return out
+
+    def remaining_seconds(self) -> float:
+        if self.cost is None:
+            return 0.0
+        return sum(n * self.cost * (self.vertices[level] / self.cost_vertices) ** COST_EXPONENT
+                   for level, n in zip(range(self.level, self.levels), self.remaining_iterations()))
