@@ -35,7 +35,8 @@ from . import attributes, finalize, meshio
 from .core import FoilParams, WrapResult, wrap
 from .source import SourceError, points_from_object, points_from_objects
 
-__all__ = ["FIXED_GROUP", "SOURCE_PROP", "SourceError", "create_foil_object", "foil_name", "foils_of",
+__all__ = ["FIXED_GROUP", "SOURCE_PROP", "SourceError", "create_foil_object", "foil_name",
+           "foil_object_steps", "foils_of",
            "is_foil", "keyframe_times", "source_of", "playback_indices", "points_from_object", "points_from_objects",
            "remove_foils", "remove_object",
            "summary", "wrap_object"]
@@ -106,16 +107,21 @@ def _to_local(matrix):
 
 
 def _fill_foil_object(obj, result, scene, *, animate, chosen, iterations, frames, frame_start,
-                      frames_per_iteration, animation_frames, fit_frame_range, to_local) -> None:
+                      frames_per_iteration, animation_frames, fit_frame_range, to_local):
+    """Fill ``obj`` in slices (the mesh, each shape key, the rest); yields the fraction done."""
     mesh, name = obj.data, obj.name
+    slices = len(chosen) + 4
     local = to_local if to_local is not None else (lambda points: np.asarray(points, np.float32))
     # float32 first, as the frames are: the final key and the mesh then match to the last bit
     meshio.write_geometry(mesh, local(np.asarray(result.vertices, np.float32)), result.faces)
+    yield 1 / slices
     if animate:
         start = scene.frame_start if frame_start is None else int(frame_start)
         names = [f"iteration_{int(it):05d}" for it in iterations[chosen]]
-        key = meshio.write_shape_keys(obj, (local(frames[i]) for i in chosen), names,
-                                      key_name=f"{name}_keys")
+        for done in meshio.shape_key_steps(obj, (local(frames[i]) for i in chosen), names,
+                                           key_name=f"{name}_keys"):
+            yield (2 + done) / slices
+        key = mesh.shape_keys
         if animation_frames is not None:
             span = max(1.0, float(iterations[chosen][-1] - iterations[chosen][0]))
             frames_per_iteration = max(1, int(animation_frames)) / span
@@ -126,6 +132,7 @@ def _fill_foil_object(obj, result, scene, *, animate, chosen, iterations, frames
         if fit_frame_range:
             scene.frame_start, scene.frame_end = start, max(end, start + 1)
             scene.frame_set(end)
+        yield (slices - 2) / slices
 
     fixed = np.asarray(result.fixed, dtype=bool)
     meshio.write_vertex_group(obj, FIXED_GROUP, fixed)
@@ -159,23 +166,20 @@ def _carry_attributes(obj, result, sources) -> None:
 def _select_only(obj, view_layer) -> None:
     """Make ``obj`` the selected active object, unless the active one is in Edit (or another
     non-Object) mode: switching the active object would strand it there."""
-    view_layer.update()  # sync the new object into the view layer before selecting it
     active = view_layer.objects.active
-    if obj.name not in view_layer.objects or (active is not None and active.mode != "OBJECT"):
+    if active is not None and active.mode != "OBJECT":
+        return
+    try:  # syncs the view layer without view_layer.update()'s evaluation of the new object
+        obj.select_set(True, view_layer=view_layer)   # (15-75 ms at 16k vertices, 200 keys)
+    except RuntimeError:  # not in the view layer (its collection is excluded): not selectable
         return
     for other in view_layer.objects:
-        if other.select_get(view_layer=view_layer):
+        if other != obj and other.select_get(view_layer=view_layer):
             other.select_set(False, view_layer=view_layer)
-    obj.select_set(True, view_layer=view_layer)
     view_layer.objects.active = obj
 
 
-def create_foil_object(context_or_collection, result: WrapResult, name: str, *,
-                       frames_per_iteration: float = 0.25, animation_frames: int | None = None,
-                       stride: int = 1, frame_start=None, fit_frame_range: bool = True,
-                       source=None, source_name: str | None = None, matrix=None,
-                       animate: bool = True, animated_copy: bool = False,
-                       carry_attributes: bool = True, extra_sources=(), scene=None):
+def create_foil_object(context_or_collection, result: WrapResult, name: str, **options):
     """Add one mesh object for ``result`` (world-space) and return it (see the module docstring).
 
     ``context_or_collection``: a Context (the object goes into its collection, becomes active and
@@ -190,7 +194,26 @@ def create_foil_object(context_or_collection, result: WrapResult, name: str, *,
     ``animated_copy`` keeps the object final and the animation on a copy that exporters never see
     (``finalize.apply_final_shape``). ``carry_attributes`` gives each vertex the colours and
     other point attributes of its nearest point of ``source`` and ``extra_sources``.
+    (The keywords of ``foil_object_steps``, which this runs to the end.)
     """
+    steps = foil_object_steps(context_or_collection, result, name, **options)
+    while True:
+        try:
+            next(steps)
+        except StopIteration as end:
+            return end.value
+
+
+def foil_object_steps(context_or_collection, result: WrapResult, name: str, *,
+                      frames_per_iteration: float = 0.25, animation_frames: int | None = None,
+                      stride: int = 1, frame_start=None, fit_frame_range: bool = True,
+                      source=None, source_name: str | None = None, matrix=None,
+                      animate: bool = True, animated_copy: bool = False,
+                      carry_attributes: bool = True, extra_sources=(), scene=None):
+    """``create_foil_object`` in slices a modal wrap spreads over timer ticks: a generator that
+    yields the fraction built after each slice (the mesh, one shape key, ...) and returns the
+    object; closed early (or failing), it removes what it built
+    (tests/blender/test_bl_modal.py::test_writing_the_foil_failing_midway_leaves_nothing)."""
     collection, scene, view_layer = _collection_and_scene(context_or_collection, scene)
     if source is None and source_name is not None:
         source = bpy.data.objects.get(source_name)
@@ -205,18 +228,23 @@ def create_foil_object(context_or_collection, result: WrapResult, name: str, *,
     mesh = bpy.data.meshes.new(name)
     obj = bpy.data.objects.new(name, mesh)
     try:
-        _fill_foil_object(obj, result, scene, animate=animate, chosen=chosen, iterations=iterations,
-                          frames=frames, frame_start=frame_start,
-                          frames_per_iteration=frames_per_iteration,
-                          animation_frames=animation_frames, fit_frame_range=fit_frame_range,
-                          to_local=to_local)
+        yield from _fill_foil_object(obj, result, scene, animate=animate, chosen=chosen,
+                                     iterations=iterations, frames=frames,
+                                     frame_start=frame_start,
+                                     frames_per_iteration=frames_per_iteration,
+                                     animation_frames=animation_frames,
+                                     fit_frame_range=fit_frame_range, to_local=to_local)
         if carry_attributes and source is not None:
+            yield (len(chosen) + 3) / (len(chosen) + 4)
             _carry_attributes(obj, result, [source, *extra_sources])
         if to_local is not None:
             obj.matrix_world = matrix.copy() if hasattr(matrix, "copy") else matrix
         collection.objects.link(obj)
-    except Exception:  # never leave a half-built object behind
-        remove_object(obj)
+    except BaseException:  # never leave a half-built object behind (GeneratorExit included)
+        try:
+            remove_object(obj)
+        except ReferenceError:  # an undo between two slices freed it already
+            pass
         raise
     if source is not None:
         obj[SOURCE_PROP] = source  # an ID pointer: follows renames

@@ -61,16 +61,26 @@ def write_shape_keys(obj, frames: np.ndarray, names: list[str], key_name: str,
     Blender's spacing for absolute keys. Every key's value is set to 0.0 explicitly (new keys start
     at 1.0 in Blender 5), which matters only if the user switches the key to relative.
     """
+    for _ in shape_key_steps(obj, frames, names, key_name, basis_name):
+        pass
+    return obj.data.shape_keys
+
+
+def shape_key_steps(obj, frames: np.ndarray, names: list[str], key_name: str,
+                    basis_name: str = "Basis"):
+    """``write_shape_keys`` one key at a time, yielding how many frames are written after each, so
+    a modal wrap spreads them over timer ticks (tests/blender/test_bl_responsive.py)."""
     basis = obj.shape_key_add(name=basis_name, from_mix=False)
     basis.value = 0.0
     key = obj.data.shape_keys
     key.name = key_name
     key.use_relative = False
-    for frame, name in zip(frames, names):
+    yield 0
+    for done, (frame, name) in enumerate(zip(frames, names), 1):
         block = obj.shape_key_add(name=name, from_mix=False)
         block.points.foreach_set("co", _flat(frame, np.float32))
         block.value = 0.0
-    return key
+        yield done
 
 
 def _fcurves_of(anim_data):

@@ -1,10 +1,16 @@
 """``foil.wrap``: wrap the source in a foil, interactively (modal, with a live preview) or to the end.
 
-``invoke`` (a click in the UI) runs the simulation in slices of ``TICK_BUDGET`` seconds on a window
-manager timer, showing the foil as it contracts; Esc or right-click cancels (keeping the frames so
-far or nothing, as the panel says). ``execute`` (scripts, ``blender -b``, where timers never fire)
-runs the same ``FoilSimulation`` to the end. Either way exactly one foil object is added, in one
-undo step; errors are reported, never raised as tracebacks.
+``invoke`` (a click in the UI) steps the simulation in a worker thread (``job.Stepper``); a window
+manager timer shows the newest state as the foil contracts and, at the end, writes the foil object
+a few shape keys per tick, so no tick keeps the main thread much longer than ``TICK_BUDGET``.
+Only Esc or the panel's Cancel (``foil.cancel_wrap``) stops it, keeping the frames so far or
+nothing, as the panel says; every other event passes through. ``execute`` (scripts,
+``blender -b``, where timers never fire) runs the same ``Stepper`` to the end in its own thread.
+Either way exactly one foil object is added, in one undo step; errors are reported, never raised
+as tracebacks.
+
+No ``REGISTER`` (so no Adjust Last Operation panel and no Repeat Last): a redo would run
+``execute``, a whole wrap with no progress and no Esc, to change what the panel sets anyway.
 """
 
 from __future__ import annotations
@@ -15,11 +21,11 @@ import bpy
 from bpy.props import StringProperty
 
 from . import api, props
-from .job import PREVIEW_PROP, WrapJob
+from .job import PREVIEW_PROP, RUNNING, WrapJob
 from .source import SourceError, source_problem
 
-TICK_BUDGET = 0.030     # seconds of simulation per timer tick
-TIMER_INTERVAL = 0.05   # seconds between ticks: leaves the UI responsive
+TICK_BUDGET = 0.030     # seconds of writing the foil object per timer tick, at the end
+TIMER_INTERVAL = 0.05   # seconds between ticks: the preview and progress follow at 20 Hz
 
 
 def resolve_source(context, name: str = ""):
@@ -79,7 +85,7 @@ class WrapOperator:
     """What ``foil.wrap`` does, as a mixin: a class derived from a registered operator class breaks
     that class's registration in Blender, so a variant (a test probe) derives from this instead."""
 
-    bl_options = {"REGISTER", "UNDO"}
+    bl_options = {"UNDO"}   # not REGISTER: see the module docstring (redo)
 
     source: StringProperty(
         name="Source", default="", options={"SKIP_SAVE"},
@@ -117,20 +123,13 @@ class WrapOperator:
         except ValueError as exc:  # SourceError is one; the core raises ValueError for bad input
             self._say("ERROR", f"Foil: {exc}")
             return None
-        self._say("INFO", f"Foil: wrapping {job.estimate.describe()}")  # before it runs
+        self._say("INFO", f"Foil: wrapping {job.memory.describe()}")  # before it runs
         return job
 
-    def _finish(self, context, job: WrapJob, partial: bool = False):
-        try:
-            _obj, text = job.finish(context, partial=partial)
-        except Exception as exc:  # never leave a half-built object or a running timer behind
-            traceback.print_exc()
-            job.stop(str(exc))
-            self._say("ERROR", f"Foil: could not create the foil object: {exc}")
-            return {"CANCELLED"}
-        level = "WARNING" if partial or not job.sim.converged else "INFO"
-        message = "" if job.sim.converged or partial else f" ({job.sim.message})"
-        self._say(level, f"Foil: {text}{message}")
+    def _finished(self, job: WrapJob):
+        level = "WARNING" if job.partial or not job.sim.converged else "INFO"
+        message = "" if job.sim.converged or job.partial else f" ({job.sim.message})"
+        self._say(level, f"Foil: {job.summary}{message}")
         return {"FINISHED"}
 
     def _fail(self, job: WrapJob, message: str, unexpected: bool = True):
@@ -140,16 +139,21 @@ class WrapOperator:
         self._say("ERROR", f"Foil: {message}")
         return {"CANCELLED"}
 
+    def _failed(self, job: WrapJob, exc: Exception):
+        what = ("the simulation failed" if exc is job.stepper.error
+                else "could not create the foil object")
+        return self._fail(job, f"{what}: {exc}")
+
     # -- to the end (scripts, background) -------------------------------------------------------
     def execute(self, context):
         job = self._new_job(context)
         if job is None:
             return {"CANCELLED"}
         try:
-            job.run_to_end()
+            job.run_to_end(context)
         except Exception as exc:
-            return self._fail(job, f"the simulation failed: {exc}")
-        return self._finish(context, job)
+            return self._failed(job, exc)
+        return self._finished(job)
 
     # -- interactive ----------------------------------------------------------------------------
     def invoke(self, context, event):
@@ -173,27 +177,27 @@ class WrapOperator:
         if job.state != "running":  # stopped from outside: file load, add-on disabled
             self._say("ERROR", f"Foil: the wrap was stopped: {job.stop_reason}")
             return {"CANCELLED"}
-        if event.type in {"ESC", "RIGHTMOUSE"} and event.value == "PRESS":
-            if context.scene.foil.on_cancel == "KEEP" and job.sim.iteration > 0:
-                return self._finish(context, job, partial=True)
-            job.stop("cancelled by the user")
-            self._say("WARNING", "Foil: wrap cancelled, nothing was added")
-            return {"CANCELLED"}
+        if (event.type == "ESC" and event.value == "PRESS") or job.take_cancel_request():
+            return self._cancel_run(context, job)
         if event.type != "TIMER":
-            return {"PASS_THROUGH"}
-        if (problem := job.source_problem()) is not None:
+            return {"PASS_THROUGH"}   # right-click menus, navigation, editing: all go on
+        if job.stepper.result is None and (problem := job.source_problem()) is not None:
             return self._fail(job, problem, unexpected=False)
         try:
-            job.advance(TICK_BUDGET)
+            made = job.tick(context, TICK_BUDGET)
         except Exception as exc:
-            return self._fail(job, f"the simulation failed: {exc}")
-        if job.sim.done:
-            return self._finish(context, job)
-        try:
-            job.update_ui(context)
-        except Exception as exc:
-            return self._fail(job, f"could not update the preview: {exc}")
-        return {"PASS_THROUGH"}
+            return self._failed(job, exc)
+        return self._finished(job) if made else {"PASS_THROUGH"}
+
+    def _cancel_run(self, context, job: WrapJob):
+        """Esc: with On Cancel = Keep the foil so far is added on the next ticks (a second Esc
+        drops it); otherwise the run ends at once, whatever step the worker is in."""
+        if context.scene.foil.on_cancel == "KEEP" and job.iteration > 0 and not job.cancelling:
+            job.cancel(context, keep=True)
+            return {"RUNNING_MODAL"}
+        job.cancel(context, keep=False)
+        self._say("WARNING", "Foil: wrap cancelled, nothing was added")
+        return {"CANCELLED"}
 
     def cancel(self, context):
         """Called by Blender when the modal run is ended from outside (e.g. a file is loaded)."""
@@ -209,4 +213,21 @@ class FOIL_OT_wrap(WrapOperator, bpy.types.Operator):
     bl_label = "Wrap in Foil"
 
 
-classes = (FOIL_OT_wrap,)
+class FOIL_OT_cancel_wrap(bpy.types.Operator):
+    """Stop the running wrap, as Esc does (On Cancel says whether its foil so far is kept)"""
+
+    bl_idname = "foil.cancel_wrap"
+    bl_label = "Cancel Wrap"
+    bl_options = {"INTERNAL"}
+
+    @classmethod
+    def poll(cls, context):
+        return bool(RUNNING)
+
+    def execute(self, context):
+        for running in list(RUNNING):
+            running.request_cancel()   # the wrap's modal handler acts on it at its next event
+        return {"FINISHED"}
+
+
+classes = (FOIL_OT_wrap, FOIL_OT_cancel_wrap)

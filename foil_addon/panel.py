@@ -77,6 +77,7 @@ def _draw_status(layout, settings, status, running: bool) -> None:
             box.progress(factor=status.progress, type="BAR", text=f"{status.progress:.0%}")
         for line in _wrap(status.text.removeprefix("Foil: "), 40):
             box.label(text=line)
+        box.operator("foil.cancel_wrap", icon="CANCEL")
     elif settings.last_summary:
         box = layout.box()
         box.label(text="Last Run", icon="INFO")

@@ -3,15 +3,17 @@
 Under the bpy module there are no window events, so ``INVOKE_DEFAULT`` runs ``execute``. The
 ``probe`` fixture (blhelpers) registers a subclass of the real operator that calls the real
 ``invoke`` from ``execute`` and keeps the running instance, on which the test then calls the real
-``modal`` with fake TIMER and ESC events, as Blender's event loop would.
+``modal`` with fake TIMER and ESC events, as Blender's event loop would. The worker thread steps
+only as ``advance`` allows (``blhelpers.StepGate``), so what a tick shows is known.
 """
 
 import bpy
 import pytest
 
-from blhelpers import fake_event, probe  # noqa: F401 (probe is a fixture)
+from blhelpers import advance, fake_event, probe, run_modal  # noqa: F401 (probe is a fixture)
 import foil_addon
 from foil_addon import job
+from foil_addon.ops_wrap import FOIL_OT_wrap
 
 
 def objects():
@@ -21,56 +23,108 @@ def objects():
 def test_modal_steps_shows_progress_and_finishes(probe):
     op = probe()
     run = op._job
-    assert run.timer is not None and run in job.RUNNING
+    assert run.timer is not None and run in job.RUNNING and run.thread.is_alive()
     status = bpy.context.window_manager.foil_status
     assert op.modal(bpy.context, fake_event("MOUSEMOVE", "NOTHING")) == {"PASS_THROUGH"}
-    assert run.sim.iteration == 0  # only timer ticks step the simulation
-    assert op.modal(bpy.context, fake_event("TIMER")) == {"PASS_THROUGH"}
-    assert run.sim.iteration >= 1
-    assert status.running and "iteration" in status.text and "ETA" in status.text
+    assert advance(op) == {"PASS_THROUGH"}
+    assert run.sim.iteration == 1
+    assert status.running and "iteration 1," in status.text and "ETA" in status.text
     assert "max displacement" in status.text and "fixed" in status.text
     preview = bpy.data.objects.get("Box_foil (running)")
     assert preview is not None and len(preview.data.vertices) == len(run.sim.positions)
-    for _ in range(2000):
-        ret = op.modal(bpy.context, fake_event("TIMER"))
-        if ret != {"PASS_THROUGH"}:
-            break
+    progress = [status.progress]
+    while (ret := advance(op)) == {"PASS_THROUGH"}:
+        progress.append(status.progress)
     assert ret == {"FINISHED"}
     assert objects() == ["Box", "Box_foil"], "the preview is replaced by exactly one foil"
     assert run.timer is None and run not in job.RUNNING and not status.running
+    assert not run.thread.is_alive() and run.thread.daemon
+    assert status.progress == 1.0 and max(progress) < 1.0, "100% exactly at the end"
+    assert all(b >= a for a, b in zip(progress, progress[1:])), "never backwards"
     foil = bpy.data.objects["Box_foil"]
     assert len(foil.data.vertices) == len(run.sim.positions)  # rebuilt after the subdivision
     assert foil.data.shape_keys is not None
     assert any("Box_foil" in m for _k, m in op._messages), op._messages
 
 
+@pytest.mark.parametrize("kind", ["RIGHTMOUSE", "LEFTMOUSE", "A", "Z", "WHEELUPMOUSE", "RET"])
+def test_other_events_pass_through_and_the_wrap_goes_on(probe, kind):
+    """Only Esc stops a wrap: a right-click for a context menu must not end it (issue 39, bug 3)."""
+    op = probe()
+    advance(op)
+    for value in ("PRESS", "RELEASE"):
+        assert op.modal(bpy.context, fake_event(kind, value)) == {"PASS_THROUGH"}
+    assert op._job.state == "running" and advance(op) == {"PASS_THROUGH"}
+    assert op._job.sim.iteration == 2
+    assert run_modal(op) == {"FINISHED"}
+
+
 def test_escape_keeps_frames_so_far(probe):
     op = probe()
     bpy.context.scene.foil.on_cancel = "KEEP"
-    for _ in range(3):
-        op.modal(bpy.context, fake_event("TIMER"))
-    iteration = op._job.sim.iteration
-    assert op.modal(bpy.context, fake_event("ESC")) == {"FINISHED"}
+    advance(op, 3)
+    assert op.modal(bpy.context, fake_event("ESC")) == {"RUNNING_MODAL"}
+    assert "cancelled" in bpy.context.window_manager.foil_status.text
+    assert op._job.stepper.stopping
+    assert run_modal(op) == {"FINISHED"}
     assert objects() == ["Box", "Box_foil"]
     foil = bpy.data.objects["Box_foil"]
-    assert foil["foil_iterations"] == iteration and not foil["foil_converged"]
+    # the step the worker was in at Esc (here: waiting at the test's gate) completes; no other
+    assert foil["foil_iterations"] == 4 == op._job.sim.iteration and not foil["foil_converged"]
     assert foil.data.shape_keys is not None
-    assert op._job.timer is None
+    assert op._job.timer is None and bpy.context.window_manager.foil_status.progress == 1.0
     assert any("cancelled" in m for k, m in op._messages if k == "WARNING")
 
 
-def test_escape_discards(probe):
+def test_second_escape_while_keeping_discards(probe):
+    op = probe()
+    bpy.context.scene.foil.on_cancel = "KEEP"
+    advance(op, 2)
+    assert op.modal(bpy.context, fake_event("ESC")) == {"RUNNING_MODAL"}
+    assert op.modal(bpy.context, fake_event("ESC")) == {"CANCELLED"}
+    assert objects() == ["Box"] and op._job.timer is None
+
+
+def test_escape_discards_at_once(probe):
+    """Esc returns on the event itself, while the worker is still in its step (the gate holds
+    it there): nothing waits for the step to end."""
     op = probe()
     bpy.context.scene.foil.on_cancel = "DISCARD"
-    op.modal(bpy.context, fake_event("TIMER"))
-    assert op.modal(bpy.context, fake_event("RIGHTMOUSE")) == {"CANCELLED"}
+    advance(op)
+    assert op._job.gate.waiting.is_set()
+    assert op.modal(bpy.context, fake_event("ESC")) == {"CANCELLED"}
     assert objects() == ["Box"] and not [m for m in bpy.data.meshes if m.users == 0]
     assert op._job.timer is None and not bpy.context.window_manager.foil_status.running
+    op._job.gate.open()
+    op._job.thread.join(10.0)
+    assert not op._job.thread.is_alive() and op._job.stepper.result is None
+    assert op._job.sim.iteration == 2, "the step under way ends; no other starts"
+
+
+@pytest.mark.parametrize("on_cancel", ["KEEP", "DISCARD"])
+def test_the_panel_cancel_button_stops_the_wrap(probe, on_cancel):
+    op = probe()
+    bpy.context.scene.foil.on_cancel = on_cancel
+    advance(op)
+    assert bpy.ops.foil.cancel_wrap() == {"FINISHED"}
+    ret = op.modal(bpy.context, fake_event("TIMER"))   # the next event acts on it
+    if on_cancel == "DISCARD":
+        assert ret == {"CANCELLED"} and objects() == ["Box"]
+    else:
+        assert ret == {"RUNNING_MODAL"} and run_modal(op) == {"FINISHED"}
+        assert objects() == ["Box", "Box_foil"]
+    assert not bpy.ops.foil.cancel_wrap.poll(), "nothing left to cancel"
+
+
+def test_redo_cannot_rerun_a_wrap():
+    """Adjust Last Operation and Repeat Last would run execute(): a whole wrap, no progress, no
+    Esc (issue 39, bug 4). Without REGISTER Blender offers neither; undo still works."""
+    assert "REGISTER" not in FOIL_OT_wrap.bl_options and "UNDO" in FOIL_OT_wrap.bl_options
 
 
 def test_cancel_removes_timer(probe):
     op = probe()
-    op.modal(bpy.context, fake_event("TIMER"))
+    advance(op)
     op.cancel(bpy.context)
     assert op._job.timer is None and op._job.state == "stopped"
     assert objects() == ["Box"]
@@ -79,7 +133,7 @@ def test_cancel_removes_timer(probe):
 @pytest.mark.parametrize("change", ["delete", "rename"])
 def test_source_deleted_or_renamed_mid_run(probe, change):
     op = probe()
-    op.modal(bpy.context, fake_event("TIMER"))
+    advance(op)
     src = bpy.data.objects["Box"]
     if change == "delete":
         bpy.data.objects.remove(src)
@@ -94,7 +148,7 @@ def test_source_deleted_or_renamed_mid_run(probe, change):
 
 def test_file_load_stops_the_wrap(probe):
     op = probe()
-    op.modal(bpy.context, fake_event("TIMER"))
+    advance(op)
     run = op._job
     bpy.ops.wm.read_homefile(use_empty=True)  # load_pre handler, then Blender frees the handler
     assert run.state == "stopped" and "file was loaded" in run.stop_reason
@@ -103,7 +157,7 @@ def test_file_load_stops_the_wrap(probe):
 
 def test_disabling_the_addon_stops_the_wrap(probe):
     op = probe()
-    op.modal(bpy.context, fake_event("TIMER"))
+    advance(op)
     run = op._job
     foil_addon.unregister()
     try:

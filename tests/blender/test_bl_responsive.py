@@ -1,0 +1,84 @@
+"""A modal wrap of a 20,000-point cloud never keeps Blender's main thread long (issue 38): the
+worker thread steps, each timer tick only copies the newest state into the preview and the panel,
+and the foil object is written a few shape keys per tick at the end.
+
+The event loop is played by the test: a TIMER event to the real ``modal`` every
+``TIMER_INTERVAL`` (the worker runs in between, as it would while Blender draws), each call timed.
+The bound asserted is on the median and the 95th percentile of the ticks (this 2-core machine is
+shared: a tick can wait for the GIL while the worker is in a long NumPy call); the longest tick is
+printed with them.
+"""
+
+import statistics
+import time
+
+import bpy
+import numpy as np
+import pytest
+
+from blhelpers import FOIL_OT_wrap_modal_probe, fake_event, mesh_object, probe  # noqa: F401
+from foil_addon.core import clouds
+from foil_addon.ops_wrap import TIMER_INTERVAL
+
+TICK_BOUND = 0.050   # seconds the main thread may spend in the add-on per tick
+
+
+@pytest.fixture(scope="module")
+def cloud20k():
+    return np.asarray(clouds.sphere(n=20_000, seed=7).points)   # the benchmark's 20k sphere
+
+
+def start_free(probe, points):
+    FOIL_OT_wrap_modal_probe.gated = False              # the worker steps at its own pace
+    return probe("Cloud", points, resolution=None, subdivisions=None, max_iterations=4000)
+
+
+def timed_tick(op, event="TIMER"):
+    started = time.perf_counter()
+    ret = op.modal(bpy.context, fake_event(event))
+    return ret, time.perf_counter() - started
+
+
+def test_main_thread_ticks_stay_short_through_a_20k_wrap(probe, cloud20k):
+    op = start_free(probe, cloud20k)
+    status = bpy.context.window_manager.foil_status
+    ticks, progress, building = [], [], []
+    started = time.perf_counter()
+    while True:
+        ret, seconds = timed_tick(op)
+        ticks.append(seconds)
+        if op._job._build is not None:
+            building.append(seconds)
+        if ret != {"PASS_THROUGH"}:
+            break
+        progress.append(status.progress)
+        time.sleep(TIMER_INTERVAL)
+    wall = time.perf_counter() - started
+    ms = np.array(ticks) * 1e3
+    print(f"\n20k wrap, modal: {len(ticks)} ticks in {wall:.1f} s, {op._job.sim.iteration} "
+          f"iterations; main thread per tick: median {np.median(ms):.1f} ms, "
+          f"p95 {np.percentile(ms, 95):.1f} ms, max {ms.max():.1f} ms; writing the foil: "
+          f"{len(building)} ticks, max {1e3 * max(building, default=0):.1f} ms")
+    assert ret == {"FINISHED"} and "Cloud_foil" in bpy.data.objects
+    foil = bpy.data.objects["Cloud_foil"]
+    assert len(foil.data.shape_keys.key_blocks) > 20
+    assert statistics.median(ticks) <= TICK_BOUND
+    assert np.percentile(ticks, 95) <= TICK_BOUND
+    assert status.progress == 1.0 and max(progress) < 1.0
+    assert all(b >= a for a, b in zip(progress, progress[1:]))
+
+
+def test_escape_returns_within_the_tick_on_a_20k_wrap(probe, cloud20k):
+    op = start_free(probe, cloud20k)
+    bpy.context.scene.foil.on_cancel = "DISCARD"
+    job = op._job
+    while job.sim.level_index == 0 or job.sim.iteration < 3:   # well into a step of the run
+        assert timed_tick(op)[0] == {"PASS_THROUGH"}
+        time.sleep(TIMER_INTERVAL)
+    ret, seconds = timed_tick(op, "ESC")
+    print(f"\nEsc at iteration {job.sim.iteration} of a 20k wrap: returned in "
+          f"{seconds * 1e3:.1f} ms")
+    assert ret == {"CANCELLED"} and seconds <= TICK_BOUND
+    assert [o.name for o in bpy.data.objects] == ["Cloud"]
+    job.thread.join(30.0)
+    assert not job.thread.is_alive(), "the worker ends after the step it was in"
