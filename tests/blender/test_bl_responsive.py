@@ -25,7 +25,8 @@ TICK_BOUND = 0.050   # seconds the main thread may spend in the add-on per tick
 
 @pytest.fixture(scope="module")
 def cloud20k():
-    return np.asarray(clouds.sphere(n=20_000, seed=7).points)   # the benchmark's 20k sphere
+    # the benchmark's 20k L prism: ~200 iterations over 3 levels, as many shape keys to write
+    return np.asarray(clouds.l_prism(n=20_000, seed=7).points)
 
 
 def start_free(probe, points):
@@ -41,27 +42,36 @@ def timed_tick(op, event="TIMER"):
 
 def test_main_thread_ticks_stay_short_through_a_20k_wrap(probe, cloud20k):
     op = start_free(probe, cloud20k)
+    job = op._job
     status = bpy.context.window_manager.foil_status
-    ticks, progress, building = [], [], []
+    ticks, progress = [], []
+    kinds = {"preview moved": [], "preview rebuilt": [], "writing the foil": []}
     started = time.perf_counter()
     while True:
+        faces = job._preview_faces
         ret, seconds = timed_tick(op)
         ticks.append(seconds)
-        if op._job._build is not None:
-            building.append(seconds)
+        if job._build is not None:
+            kinds["writing the foil"].append(seconds)
+        elif job._preview_faces is not faces:
+            kinds["preview rebuilt"].append(seconds)
+        elif job._shown is not None:
+            kinds["preview moved"].append(seconds)
         if ret != {"PASS_THROUGH"}:
             break
         progress.append(status.progress)
         time.sleep(TIMER_INTERVAL)
     wall = time.perf_counter() - started
     ms = np.array(ticks) * 1e3
-    print(f"\n20k wrap, modal: {len(ticks)} ticks in {wall:.1f} s, {op._job.sim.iteration} "
-          f"iterations; main thread per tick: median {np.median(ms):.1f} ms, "
-          f"p95 {np.percentile(ms, 95):.1f} ms, max {ms.max():.1f} ms; writing the foil: "
-          f"{len(building)} ticks, max {1e3 * max(building, default=0):.1f} ms")
+    print(f"\n20k wrap, modal: {len(ticks)} ticks in {wall:.1f} s, {job.sim.iteration} iterations, "
+          f"{job.sim.level_index + 1} levels; main thread per tick: median {np.median(ms):.1f} ms, "
+          f"p95 {np.percentile(ms, 95):.1f} ms, max {ms.max():.1f} ms")
+    for kind, times in kinds.items():
+        print(f"  {kind}: {len(times)} ticks, max {1e3 * max(times, default=0):.1f} ms")
     assert ret == {"FINISHED"} and "Cloud_foil" in bpy.data.objects
     foil = bpy.data.objects["Cloud_foil"]
-    assert len(foil.data.shape_keys.key_blocks) > 20
+    assert len(foil.data.shape_keys.key_blocks) > 100
+    assert len(kinds["writing the foil"]) > 1, "the shape keys were written over several ticks"
     assert statistics.median(ticks) <= TICK_BOUND
     assert np.percentile(ticks, 95) <= TICK_BOUND
     assert status.progress == 1.0 and max(progress) < 1.0

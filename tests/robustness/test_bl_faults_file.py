@@ -7,7 +7,7 @@ import pytest
 
 import foil_addon
 from blfaults import assert_consistent, reload, snapshot
-from blhelpers import fake_event, mesh_object, paper_box, probe, run_modal, set_params  # noqa: F401
+from blhelpers import advance, fake_event, mesh_object, paper_box, probe, run_modal, set_params  # noqa: F401
 from foil_addon import job
 
 
@@ -22,7 +22,7 @@ def started(probe, tmp_path):
     """A running wrap of a saved file (so that it can be reverted)."""
     op = probe()
     bpy.ops.wm.save_as_mainfile(filepath=str(tmp_path / "scene.blend"))
-    op.modal(bpy.context, fake_event("TIMER"))
+    advance(op)
     return op, op._job
 
 

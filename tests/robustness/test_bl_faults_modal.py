@@ -2,16 +2,19 @@
 once. Each must leave a consistent file (saved and reloaded), nothing running, the source
 untouched, and no traceback on the console."""
 
+import time
+
 import bpy
 import pytest
 
 from blfaults import assert_consistent, reload, snapshot
-from blhelpers import fake_event, paper_box, probe, run_modal  # noqa: F401 (probe is a fixture)
+from blhelpers import advance, fake_event, paper_box, probe, run_modal  # noqa: F401 (probe is a fixture)
 
 
 def tick(op, times: int = 1):
+    """One step of the (gated) worker and a timer tick that shows it, ``times`` times."""
     for _ in range(times):
-        assert op.modal(bpy.context, fake_event("TIMER")) == {"PASS_THROUGH"}
+        assert advance(op) == {"PASS_THROUGH"}
 
 
 def reach(op, stage: str) -> None:
@@ -30,7 +33,7 @@ def no_traceback(capfd):
 
 
 @pytest.mark.parametrize("stage", ["started", "running", "next level"])
-@pytest.mark.parametrize("how", ["ESC", "RIGHTMOUSE", "blender cancel"])
+@pytest.mark.parametrize("how", ["ESC", "panel cancel", "blender cancel"])
 @pytest.mark.parametrize("on_cancel", ["KEEP", "DISCARD"])
 def test_cancel_at_every_stage(probe, tmp_path, no_traceback, stage, how, on_cancel):
     op = probe()
@@ -42,7 +45,12 @@ def test_cancel_at_every_stage(probe, tmp_path, no_traceback, stage, how, on_can
         kept = False
     else:
         kept = on_cancel == "KEEP" and op._job.sim.iteration > 0
-        assert op.modal(bpy.context, fake_event(how)) == ({"FINISHED"} if kept else {"CANCELLED"})
+        if how == "panel cancel":   # acted on at the next event
+            assert bpy.ops.foil.cancel_wrap() == {"FINISHED"}
+        event = fake_event("ESC" if how == "ESC" else "TIMER")
+        assert op.modal(bpy.context, event) == ({"RUNNING_MODAL"} if kept else {"CANCELLED"})
+        if kept:   # the foil so far is written on the next ticks
+            assert run_modal(op) == {"FINISHED"}
     assert op._job.timer is None
     expected = {"Box_foil": "Box"} if kept else {}
     assert_consistent(expected)
@@ -94,7 +102,9 @@ def test_two_wraps_at_once_on_two_sources(probe, tmp_path, no_traceback):
     second = probe("B", paper_box(2.0) + 10.0)
     sources = {name: snapshot(bpy.data.objects[name]) for name in "AB"}
     results = {}
-    for _ in range(5000):
+    first._job.gate.open()
+    second._job.gate.open()
+    for _ in range(20000):
         for name, op in (("A", first), ("B", second)):
             if name not in results:
                 ret = op.modal(bpy.context, fake_event("TIMER"))
@@ -102,6 +112,7 @@ def test_two_wraps_at_once_on_two_sources(probe, tmp_path, no_traceback):
                     results[name] = ret
         if len(results) == 2:
             break
+        time.sleep(0.002)
     assert results == {"A": {"FINISHED"}, "B": {"FINISHED"}}
     assert_consistent({"A_foil": "A", "B_foil": "B"})
     assert bpy.data.objects["B_foil"].bound_box[0][0] > 5.0, "each foil wraps its own source"
