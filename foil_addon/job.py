@@ -52,7 +52,7 @@ class _Handle:
 class Snapshot:
     """What one step left, as the main thread may read it: nothing here is written again."""
 
-    positions: np.ndarray      # (n, 3) cloud units, a copy
+    positions: np.ndarray      # (n, 3) cloud units (``sim.positions`` computes a new array)
     faces: np.ndarray          # (m, 3), a copy taken when the topology changed
     info: object               # the step's StepInfo
     fraction: float            # of the steps, from the ProgressEstimate
@@ -82,7 +82,7 @@ class Stepper:
                 started = time.perf_counter()
                 info = sim.step()
                 self.estimate.update(info, time.perf_counter() - started)
-                if sim.faces is not faces:
+                if sim.faces is not faces or info.topology_changed:
                     faces, faces_copy = sim.faces, sim.faces.copy()
                 snap = Snapshot(sim.positions, faces_copy, info, self.estimate.fraction,
                                 self.estimate.eta)

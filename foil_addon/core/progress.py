@@ -15,10 +15,13 @@ from math import ceil
 
 from .levels import Plan, planned_vertices
 
-# Iterations a level takes, from the finest back (the last entry stands for every coarser level).
-# bench/bench_levels.py at 2k (6 clouds, 2 levels) and 20k (6 clouds, 3 levels): see BENCH_LEVELS.
-TYPICAL_ITERATIONS = (80, 100, 60)
-COST_EXPONENT = 0.8     # seconds per iteration grow as planned vertices ** this, level to level
+# Iterations a level takes, from the finest back (the last entry stands for every coarser level):
+# medians of bench/bench_levels.py on the benchmark's clean clouds, 8 at 2k (2 levels) and 6 at
+# 20k (3 levels). Finest 31-88 (median 79), the one before 5-84 (55.5), coarser 8-78 (59).
+TYPICAL_ITERATIONS = (79, 56, 59)
+# The time per iteration of one level to the next (about 4x the vertices) grew 1.2-3.6x in the
+# same runs, mostly 2.6-3.2x into the finest level: 4 ** 0.75 = 2.8.
+COST_EXPONENT = 0.75
 OVERRUN = 0.15          # a level past its typical count is expected to go on this share longer
 MEASURED_AFTER = 2      # iterations of a level before its own time per iteration is used
 BEFORE_END = 0.99       # the fraction shown is at most this until the run says it is done
