@@ -13,14 +13,10 @@ import argparse
 import json
 import time
 
-import _paths
+import cases  # bench/cases.py (this script's folder)
+from run import make_cloud
 
-_paths.setup()
-
-import cases  # noqa: E402
-from run import make_cloud  # noqa: E402
-
-from foil_addon.core import FoilSimulation  # noqa: E402
+from foil_addon.core import FoilSimulation
 
 
 def levels_of(points) -> dict:

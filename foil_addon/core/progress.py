@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from math import ceil
 
-from .levels import Plan, planned_vertices
+from .model.levels import Plan, planned_vertices
 
 # Iterations a level takes, from the finest back (the last entry stands for every coarser level):
 # medians of bench/bench_levels.py on the benchmark's clean clouds, 8 at 2k (2 levels) and 6 at

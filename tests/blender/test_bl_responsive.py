@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from blhelpers import FOIL_OT_wrap_modal_probe, fake_event, mesh_object, probe  # noqa: F401
-from foil_addon.core import clouds
+from foil_testkit import clouds
 from foil_addon.ops_wrap import TIMER_INTERVAL
 
 TICK_BOUND = 0.050   # seconds the main thread may spend in the add-on per tick

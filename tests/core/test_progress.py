@@ -4,8 +4,9 @@ an ETA that prices the levels still to come."""
 import numpy as np
 import pytest
 
-from foil_addon.core import FoilParams, FoilSimulation, clouds
-from foil_addon.core.levels import Plan
+from foil_addon.core import FoilParams, FoilSimulation
+from foil_addon.core.model.levels import Plan
+from foil_testkit import clouds
 from foil_addon.core.progress import BEFORE_END, ProgressEstimate, TYPICAL_ITERATIONS
 from foil_addon.core.simulation import StepInfo
 
