@@ -3,8 +3,11 @@
 
     .venv/bin/python bench/bench_levels.py --size 2000          # every 2k cloud (a few minutes)
     .venv/bin/python bench/bench_levels.py --size 20000 --json out.json
+    .venv/bin/python bench/bench_levels.py --replay out.json        # how the progress bar would fare
 
 Prints one row per cloud and level: iterations, seconds, seconds per iteration, vertices at the end.
+``--replay`` feeds the runs of such a file (each level's iterations at its mean time) to
+``ProgressEstimate`` and prints how far the fraction shown strays from the share of time spent.
 """
 
 from __future__ import annotations
@@ -16,7 +19,12 @@ import time
 import cases  # bench/cases.py (this script's folder)
 from run import make_cloud
 
+import numpy as np
+
 from foil_addon.core import FoilSimulation
+from foil_addon.core.model.levels import Plan
+from foil_addon.core.progress import ProgressEstimate
+from foil_addon.core.simulation import StepInfo
 
 
 def levels_of(points) -> dict:
@@ -35,12 +43,32 @@ def levels_of(points) -> dict:
             "iterations": sim.iteration, "converged": sim.converged, "levels": rows}
 
 
+def replay(path: str) -> None:
+    for name, run in json.load(open(path)).items():
+        levels = {int(k): row for k, row in run["levels"].items()}
+        steps = [(k, row["seconds"] / row["iterations"], row["vertices"])
+                 for k, row in sorted(levels.items()) for _ in range(row["iterations"])]
+        est = ProgressEstimate(Plan(levels[0]["vertices"], run["planned_levels"] - 1, 0), 4000)
+        spent = np.cumsum([s for _, s, _ in steps]) / sum(s for _, s, _ in steps)
+        stray = []
+        for i, (_level, seconds, _vertices) in enumerate(steps):
+            shown, n = steps[min(i + 1, len(steps) - 1)][::2]  # the step reports the next level
+            est.update(StepInfo(i + 1, shown, 0.0, 0, n, False, i + 1 == len(steps)), seconds)
+            stray.append(est.fraction - spent[i])
+        half = stray[int(np.searchsorted(spent, 0.5))]
+        print(f"{name:10s} {len(steps):4d} it: fraction - time share {min(stray[:-1]):+.2f} .. "
+              f"{max(stray[:-1]):+.2f}, {half:+.2f} at half the time")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--size", type=int, default=2000)
     parser.add_argument("--clouds", nargs="*", help="cloud names (default: the tier's)")
     parser.add_argument("--json", help="also write the rows here")
+    parser.add_argument("--replay", help="a --json file to feed to the progress estimate")
     args = parser.parse_args()
+    if args.replay:
+        return replay(args.replay)
     tag = {2000: None, 20000: "20k"}.get(args.size, "20k")
     names = args.clouds or [c.name for c in cases.CLOUDS if not c.fixed
                             and (tag is None or tag in c.tags)]
