@@ -115,7 +115,7 @@ _SETTINGS_ANNOTATIONS = {
         name="On Cancel", default="KEEP",
         items=[("KEEP", "Keep Frames So Far", "Esc keeps a foil of the frames recorded so far"),
                ("DISCARD", "Discard", "Esc leaves the scene as it was before the wrap")],
-        description="What Esc or right-click does to a running wrap"),
+        description="What Esc or the panel's Cancel does to a running wrap"),
     "last_summary": StringProperty(name="Last Run", default="",
                                    description="What the last wrap in this scene did"),
 }

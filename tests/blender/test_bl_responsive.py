@@ -45,18 +45,21 @@ def test_main_thread_ticks_stay_short_through_a_20k_wrap(probe, cloud20k):
     job = op._job
     status = bpy.context.window_manager.foil_status
     ticks, progress = [], []
-    kinds = {"preview moved": [], "preview rebuilt": [], "writing the foil": []}
+    kinds = {"nothing new": [], "preview moved": [], "preview rebuilt": [],
+             "writing the foil": []}
     started = time.perf_counter()
     while True:
-        faces = job._preview_faces
+        faces, shown = job._preview_faces, job._shown
         ret, seconds = timed_tick(op)
         ticks.append(seconds)
         if job._build is not None:
             kinds["writing the foil"].append(seconds)
         elif job._preview_faces is not faces:
             kinds["preview rebuilt"].append(seconds)
-        elif job._shown is not None:
+        elif job._shown is not shown:
             kinds["preview moved"].append(seconds)
+        else:
+            kinds["nothing new"].append(seconds)
         if ret != {"PASS_THROUGH"}:
             break
         progress.append(status.progress)
