@@ -155,7 +155,8 @@ class WrapJob:
         self.stepper.run(on_step=self._print_progress if bpy.app.background else None)
         if self.stepper.error is not None:
             raise self.stepper.error
-        for _ in self._building(context):
+        self._build = self._building(context)
+        for _ in self._build:
             pass
         return self.foil, self.summary
 
@@ -202,6 +203,11 @@ class WrapJob:
         self.partial = not self.sim.done
         self.stepper.stop(keep=True)
         self._show_status(context, "Foil: cancelled; adding the foil so far after this step")
+
+    @property
+    def building(self) -> bool:
+        """The steps have ended and the foil object is being written."""
+        return self._build is not None
 
     @property
     def cancelling(self) -> bool:

@@ -141,7 +141,8 @@ class WrapOperator:
 
     def _failed(self, job: WrapJob, exc: Exception):
         what = ("the simulation failed" if exc is job.stepper.error
-                else "could not create the foil object")
+                else "could not create the foil object" if job.building
+                else "could not update the preview")
         return self._fail(job, f"{what}: {exc}")
 
     # -- to the end (scripts, background) -------------------------------------------------------

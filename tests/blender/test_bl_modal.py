@@ -172,3 +172,45 @@ def test_bad_input_in_invoke_reports(probe):
     with pytest.raises(RuntimeError, match="No object to wrap"):
         bpy.ops.foil.wrap_modal_probe()
     assert not job.RUNNING
+
+
+def test_a_step_failing_in_the_worker_is_reported_on_the_main_thread(probe):
+    op = probe()
+    advance(op)
+
+    def boom():
+        raise FloatingPointError("the step blew up")
+
+    op._job.gate._step = boom
+    assert advance(op) == {"CANCELLED"}
+    errors = [m for k, m in op._messages if k == "ERROR"]
+    assert errors == ["Foil: the simulation failed: the step blew up"]
+    assert objects() == ["Box"] and op._job.timer is None and not job.RUNNING
+
+
+@pytest.mark.parametrize("path", ["modal", "execute"])
+def test_writing_the_foil_failing_midway_leaves_nothing(probe, monkeypatch, path):
+    from foil_addon import meshio
+    real = meshio.shape_key_steps
+
+    def fails_midway(*args, **kwargs):
+        for done in real(*args, **kwargs):
+            if done == 3:
+                raise MemoryError("no room for a shape key")
+            yield done
+
+    monkeypatch.setattr(meshio, "shape_key_steps", fails_midway)
+    if path == "modal":
+        op = probe()
+        assert run_modal(op) == {"CANCELLED"}
+        assert [m for k, m in op._messages if k == "ERROR"] == [
+            "Foil: could not create the foil object: no room for a shape key"]
+    else:
+        from blhelpers import MODAL_SMALL, mesh_object, paper_box, set_params
+        mesh_object("Box", paper_box())
+        set_params(bpy.context.scene, **MODAL_SMALL)
+        with pytest.raises(RuntimeError, match="could not create the foil object: no room"):
+            bpy.ops.foil.wrap(source="Box")
+    assert objects() == ["Box"], "no half-built foil, no preview"
+    assert [m.name for m in bpy.data.meshes if m.users == 0] == []
+    assert not job.RUNNING
