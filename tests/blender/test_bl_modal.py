@@ -214,3 +214,22 @@ def test_writing_the_foil_failing_midway_leaves_nothing(probe, monkeypatch, path
     assert objects() == ["Box"], "no half-built foil, no preview"
     assert [m.name for m in bpy.data.meshes if m.users == 0] == []
     assert not job.RUNNING
+
+
+def test_the_foil_is_written_a_slice_per_tick_past_the_budget(probe, monkeypatch):
+    """With no time left in a tick, each tick writes one slice (the mesh, a shape key, ...): the
+    writing of a big foil is spread over as many ticks as it needs (test_bl_responsive.py)."""
+    from foil_addon import ops_wrap
+    monkeypatch.setattr(ops_wrap, "TICK_BUDGET", 0.0)
+    op = probe()
+    op._job.gate.open()
+    while not op._job.building:
+        assert op.modal(bpy.context, fake_event("TIMER")) == {"PASS_THROUGH"}
+    ticks, progress = 1, [bpy.context.window_manager.foil_status.progress]
+    while (ret := op.modal(bpy.context, fake_event("TIMER"))) == {"PASS_THROUGH"}:
+        ticks += 1
+        progress.append(bpy.context.window_manager.foil_status.progress)
+    assert ret == {"FINISHED"}
+    keys = len(bpy.data.objects["Box_foil"].data.shape_keys.key_blocks)
+    assert ticks >= keys > 10
+    assert all(b >= a for a, b in zip(progress, progress[1:])) and max(progress) < 1.0

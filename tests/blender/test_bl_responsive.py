@@ -74,24 +74,42 @@ def test_main_thread_ticks_stay_short_through_a_20k_wrap(probe, cloud20k):
     assert ret == {"FINISHED"} and "Cloud_foil" in bpy.data.objects
     foil = bpy.data.objects["Cloud_foil"]
     assert len(foil.data.shape_keys.key_blocks) > 100
-    assert len(kinds["writing the foil"]) > 1, "the shape keys were written over several ticks"
     assert statistics.median(ticks) <= TICK_BOUND
     assert np.percentile(ticks, 95) <= TICK_BOUND
     assert status.progress == 1.0 and max(progress) < 1.0
     assert all(b >= a for a, b in zip(progress, progress[1:]))
 
 
-def test_escape_returns_within_the_tick_on_a_20k_wrap(probe, cloud20k):
+@pytest.mark.parametrize("on_cancel", ["DISCARD", "KEEP"])
+def test_escape_returns_within_the_tick_on_a_20k_wrap(probe, cloud20k, on_cancel):
+    """Esc is answered on its own event, whatever step the worker is in. With Keep, the step
+    in flight ends and the foil so far is written on the next ticks, each of them short too."""
     op = start_free(probe, cloud20k)
-    bpy.context.scene.foil.on_cancel = "DISCARD"
+    bpy.context.scene.foil.on_cancel = on_cancel
     job = op._job
     while job.sim.level_index == 0 or job.sim.iteration < 3:   # well into a step of the run
         assert timed_tick(op)[0] == {"PASS_THROUGH"}
         time.sleep(TIMER_INTERVAL)
+    at = job.sim.iteration
     ret, seconds = timed_tick(op, "ESC")
-    print(f"\nEsc at iteration {job.sim.iteration} of a 20k wrap: returned in "
+    print(f"\nEsc ({on_cancel}) at iteration {at} of a 20k wrap: returned in "
           f"{seconds * 1e3:.1f} ms")
-    assert ret == {"CANCELLED"} and seconds <= TICK_BOUND
-    assert [o.name for o in bpy.data.objects] == ["Cloud"]
+    assert seconds <= TICK_BOUND
+    if on_cancel == "DISCARD":
+        assert ret == {"CANCELLED"}
+        assert [o.name for o in bpy.data.objects] == ["Cloud"]
+    else:
+        assert ret == {"RUNNING_MODAL"}
+        ticks, started = [], time.perf_counter()
+        while (ret := timed_tick(op))[0] == {"PASS_THROUGH"}:
+            ticks.append(ret[1])
+            time.sleep(TIMER_INTERVAL)
+        ticks.append(ret[1])
+        print(f"  the foil so far in {time.perf_counter() - started:.1f} s, {len(ticks)} ticks, "
+              f"median {1e3 * statistics.median(ticks):.1f} ms, max {1e3 * max(ticks):.1f} ms")
+        assert ret[0] == {"FINISHED"} and statistics.median(ticks) <= TICK_BOUND
+        foil = bpy.data.objects["Cloud_foil"]
+        # the step in flight at Esc ends (and, if one ended just then, the next one started)
+        assert at <= foil["foil_iterations"] <= at + 2 and not foil["foil_converged"]
     job.thread.join(30.0)
     assert not job.thread.is_alive(), "the worker ends after the step it was in"
