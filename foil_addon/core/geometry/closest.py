@@ -15,7 +15,10 @@ from .vectors import dot
 def regions(d1, d2, e, f, g):
     """Feature codes and the barycentric weights of b and c of the closest points on triangles,
     from the dot products d1 = ab.ap, d2 = ac.ap and the triangles' e = ab.ab, f = ab.ac,
-    g = ac.ac (Ericson's regions; the other four products follow from these). Any shape."""
+    g = ac.ac (Ericson's regions; the other four products follow from these). Any shape.
+
+    Written with ``np.where`` rather than ``np.select`` (which costs ~40 NumPy calls each): the
+    same values to the last bit in a third of the calls (tests/core/test_containment.py)."""
     d3, d4, d5, d6 = d1 - e, d2 - f, d1 - f, d2 - g
     vc, vb, va = d1 * d4 - d3 * d2, d5 * d2 - d1 * d6, d3 * d6 - d5 * d4
     conditions = [
@@ -26,18 +29,27 @@ def regions(d1, d2, e, f, g):
         (va <= 0) & (d4 - d3 >= 0) & (d5 - d6 >= 0),
         (vb <= 0) & (d2 >= 0) & (d6 <= 0),
     ]
-    feature = np.select(conditions, [1, 2, 3, 4, 5, 6], default=0)
+    feature = np.zeros(np.shape(d1), dtype=np.int64)
+    for code in range(6, 0, -1):               # the first condition that holds decides
+        feature[conditions[code - 1]] = code
     with np.errstate(divide="ignore", invalid="ignore"):
         t_ab = d1 / (d1 - d3)
         t_bc = (d4 - d3) / ((d4 - d3) + (d5 - d6))
         t_ca = d2 / (d2 - d6)
         denom = 1.0 / (va + vb + vc)
         v, w = vb * denom, vc * denom
-    wb = np.select([feature == 2, feature == 4, feature == 5, feature == 0],
-                   [1.0, t_ab, 1.0 - t_bc, v], default=0.0)
-    wc = np.select([feature == 3, feature == 5, feature == 6, feature == 0],
-                   [1.0, t_bc, t_ca, w], default=0.0)
-    return feature, np.nan_to_num(wb), np.nan_to_num(wc)
+    interior = feature == 0
+    on_bc = feature == 5
+    wb = np.where(interior, v, np.where(feature == 4, t_ab,
+                                        np.where(on_bc, 1.0 - t_bc, (feature == 2) * 1.0)))
+    wc = np.where(interior, w, np.where(on_bc, t_bc,
+                                        np.where(feature == 6, t_ca, (feature == 3) * 1.0)))
+    return feature, _finite(wb), _finite(wc)
+
+
+def _finite(a):
+    """``np.nan_to_num(a)``, with two calls where ``a`` is already finite (nearly always)."""
+    return a if np.isfinite(a).all() else np.nan_to_num(a)
 
 
 def closest_on_triangles(p, a, b, c):
