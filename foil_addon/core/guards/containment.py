@@ -135,7 +135,7 @@ def wide_fans(topo: Topology, around: np.ndarray, face_edges: np.ndarray,
 
 
 def signed_depths(x, topo, around, face_edges, edge_faces, points, nearest,
-                  candidates=None, frames=None) -> Depths:
+                  candidates=None, frames=None, table_row=None) -> Depths:
     """Signed distances of ``points`` to the foil, and the face each is closest to.
 
     ``nearest`` is each point's nearest foil vertex: the faces around it (``candidates``, by
@@ -144,11 +144,14 @@ def signed_depths(x, topo, around, face_edges, edge_faces, points, nearest,
     vertex), a face beyond it may be closer, and the sign could be wrong: the search moves on to
     the faces around that feature's corner nearest to the point (WALK_STEPS times at most).
     ``face_edges`` and ``edge_faces`` are ``mesh.face_edge_index`` and ``mesh.edge_face_pairs``;
-    ``frames``: ``FaceFrames(x, topo.faces)``, if the caller has it.
+    ``frames``: ``FaceFrames(x, topo.faces)``, if the caller has it. ``table_row``: with a
+    ``candidates`` table of several blocks of n rows, each point's offset into it (its block),
+    so that points searched over different tables share one pass.
     """
     frames = FaceFrames(x, topo.faces) if frames is None else frames
     candidates = around if candidates is None else candidates
-    closest, feat, f = _closest_around(frames, candidates, points, nearest)
+    offset = 0 if table_row is None else table_row
+    closest, feat, f = _closest_around(frames, candidates, points, nearest + offset)
     at = np.array(nearest, dtype=np.int64, copy=True)
     for _ in range(WALK_STEPS):
         corners = topo.faces[f]
@@ -160,8 +163,8 @@ def signed_depths(x, topo, around, face_edges, edge_faces, points, nearest,
             break
         gaps = norms(x[corners[rim]] - points[rim, None, :])
         at[rim] = corners[rim, np.argmin(gaps, axis=1)]
-        closest[rim], feat[rim], f[rim] = _closest_around(frames, candidates, points[rim],
-                                                          at[rim])
+        closest[rim], feat[rim], f[rim] = _closest_around(
+            frames, candidates, points[rim], at[rim] + (0 if table_row is None else offset[rim]))
     normal = feature_normals(x, topo, around, face_edges, edge_faces, f, feat, topo.faces[f])
     gap = points - closest
     d = norms(gap)
@@ -212,6 +215,11 @@ class Containment:
         edge_faces = edge_face_pairs(face_edges, len(topo.edges))
         self.level = (topo, around, face_edges, edge_faces)
         self.candidates = wide_fans(topo, around, face_edges, edge_faces)
+        # Both candidate tables as one (the fans, padded to the wide width, then the wide fans):
+        # points starting from narrow and ordinary fans are searched in one pass.
+        fans = np.full_like(self.candidates, -1)
+        fans[:, :around.shape[1]] = around
+        self.tables = np.concatenate([fans, self.candidates])
         self.narrow = topo.degree < NARROW_FAN
         self.ring = neighbour_table(topo)
         self.travel = np.zeros(topo.n_vertices)
@@ -261,16 +269,13 @@ class Containment:
 
     def _depths(self, x, points, starts):
         """``signed_depths`` from the vertices ``starts``: over their fans, or over ``wide_fans``
-        where a start's fan is narrow (only those points pay for the wider search)."""
+        where a start's fan is narrow (only those points pay for the wider search; both kinds
+        in one pass, each walking over its own table, as two separate searches would)."""
         narrow = self.narrow[starts]
         if not narrow.any():
             return signed_depths(x, *self.level, points, starts)
-        depth, face = np.empty(len(points)), np.empty(len(points), dtype=np.int64)
-        frames = FaceFrames(x, self.level[0].faces)      # one for both searches
-        for rows, candidates in ((~narrow, None), (narrow, self.candidates)):
-            found = signed_depths(x, *self.level, points[rows], starts[rows], candidates, frames)
-            depth[rows], face[rows] = found
-        return Depths(depth, face)
+        return signed_depths(x, *self.level, points, starts, self.tables,
+                             table_row=np.where(narrow, len(self.narrow), 0))
 
     def _test(self, x, ids, folded=None):
         """Signed depths of points ``ids`` and their closest faces; updates their nearest vertex.
