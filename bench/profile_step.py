@@ -29,17 +29,18 @@ from bench.run import make_cloud  # noqa: E402
 TOTALS: dict = defaultdict(float)
 CALLS: dict = defaultdict(int)
 _STACK: list = []
+CLOCK = [time.perf_counter]   # --cpu: time.process_time (a loaded machine)
 
 
 def _timed(name, fn):
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
         _STACK.append(0.0)
-        t0 = time.perf_counter()
+        t0 = CLOCK[0]()
         try:
             return fn(*args, **kwargs)
         finally:
-            spent = time.perf_counter() - t0
+            spent = CLOCK[0]() - t0
             inner = _STACK.pop()
             TOTALS[name] += spent - inner
             CALLS[name] += 1
@@ -162,7 +163,10 @@ def main(argv=None):
     ap.add_argument("--count-steps", type=int, default=0,
                     help="count NumPy calls over this many steps of the finest level")
     ap.add_argument("--no-parts", action="store_true", help="plain wall clock, no timers")
+    ap.add_argument("--cpu", action="store_true", help="process time instead of wall clock")
     args = ap.parse_args(argv)
+    if args.cpu:
+        CLOCK[0] = time.process_time
     spec = next(c for c in cases.CLOUDS if c.name == args.cloud)
     cloud = make_cloud(spec, args.n, args.noise, cases.SEED)
     from foil_addon.core import parallel
@@ -170,9 +174,9 @@ def main(argv=None):
     sim_mod = install() if not args.no_parts else __import__(
         "foil_addon.core.simulation", fromlist=["x"])
     prof = cProfile.Profile() if args.cprofile else None
-    t0 = time.perf_counter()
+    t0 = CLOCK[0]()
     sim = sim_mod.FoilSimulation(cloud["points"])
-    setup = time.perf_counter() - t0
+    setup = CLOCK[0]() - t0
     per_level = defaultdict(lambda: [0, 0.0])
     counts = []
     if prof:
@@ -184,20 +188,21 @@ def main(argv=None):
                 and len(counts) < args.count_steps and sim.iteration - sim._level_start > 5):
             counter = NumpyCounter()
             sys.setprofile(counter)
-        t = time.perf_counter()
+        t = CLOCK[0]()
         sim.step()
         if counter is not None:
             sys.setprofile(None)
             counts.append(counter.count)
         per_level[level][0] += 1
-        per_level[level][1] += time.perf_counter() - t
-    t = time.perf_counter()
+        per_level[level][1] += CLOCK[0]() - t
+    t = CLOCK[0]()
     res = sim.result()
-    per_level["result"] = [0, time.perf_counter() - t]
+    per_level["result"] = [0, CLOCK[0]() - t]
     if prof:
         prof.disable()
-    total = time.perf_counter() - t0
+    total = CLOCK[0]() - t0
     print(f"# {args.cloud} n={cloud['n']} noise={args.noise}: {total:.2f} s "
+          f"({'process time' if args.cpu else 'wall clock'}) "
           f"(setup {setup:.2f} s), {sim.iteration} iterations, {len(res.vertices)} vertices, "
           f"converged={res.converged}, collapses={res.collapses}, flips={res.edge_flips}")
     print("\n| level | iterations | s | ms / iteration | vertices at end |")
