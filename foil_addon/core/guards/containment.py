@@ -38,6 +38,8 @@ GIVE_UP = 3         # whole steps undone in a row before the points to blame are
 SHEET_CANDIDATES = 6   # nearest foil vertices looked at for a second sheet (a foil has >= 12)
 SHEET_SLACK = 0.5      # foil edges: how much farther than the nearest a second sheet's vertex may be
 FOLDED_FAN_COS = 0.3   # a vertex with a face this far off its normal (~73 degrees) folds over
+ONE_PASS_PADDING = 6000  # padded candidate slots a one-pass search of narrow and ordinary fans
+                         # may add (~50 ns each) before a second pass's ~100 calls cost less
 NARROW_FAN = 6         # a vertex with fewer faces (a split's midpoint) is searched with the faces
                        # across its fan's rim too
 
@@ -269,13 +271,22 @@ class Containment:
 
     def _depths(self, x, points, starts):
         """``signed_depths`` from the vertices ``starts``: over their fans, or over ``wide_fans``
-        where a start's fan is narrow (only those points pay for the wider search; both kinds
-        in one pass, each walking over its own table, as two separate searches would)."""
+        where a start's fan is narrow (only those points pay for the wider search). Few points
+        are searched in one pass over both tables (padding the fans to the wide width costs
+        less than a second pass's calls), many in two; the same results either way."""
         narrow = self.narrow[starts]
         if not narrow.any():
             return signed_depths(x, *self.level, points, starts)
-        return signed_depths(x, *self.level, points, starts, self.tables,
-                             table_row=np.where(narrow, len(self.narrow), 0))
+        pad = self.candidates.shape[1] - self.level[1].shape[1]
+        if len(points) * pad <= ONE_PASS_PADDING:
+            return signed_depths(x, *self.level, points, starts, self.tables,
+                                 table_row=np.where(narrow, len(self.narrow), 0))
+        depth, face = np.empty(len(points)), np.empty(len(points), dtype=np.int64)
+        frames = FaceFrames(x, self.level[0].faces)      # one for both searches
+        for rows, candidates in ((~narrow, None), (narrow, self.candidates)):
+            found = signed_depths(x, *self.level, points[rows], starts[rows], candidates, frames)
+            depth[rows], face[rows] = found
+        return Depths(depth, face)
 
     def _test(self, x, ids, folded=None):
         """Signed depths of points ``ids`` and their closest faces; updates their nearest vertex.
