@@ -249,3 +249,21 @@ def test_a_point_nearest_a_split_midpoint_is_judged_against_the_next_vertex_too(
     assert depth() == pytest.approx(-exact, rel=1e-9)
     monkeypatch.setattr(containment, "NARROW_FAN", 5)   # the rule before: a five-face fan alone
     assert depth() > 3e-3
+
+
+def test_narrow_and_ordinary_fans_give_the_same_depths_in_one_pass_or_two(monkeypatch):
+    """``Containment._depths`` searches few points over both fan tables in one pass and many in
+    two; the two ways must agree to the last bit (the simulation's trajectories depend on it).
+    The bumpy sphere has narrow fans (fewer than six faces) among ordinary ones."""
+    from foil_addon.core.guards import containment
+    x, topo, around, points = _bumpy_sphere_and_points(0.05, 11, 3000, 0.9, 1.1)
+    guard = Containment(points, allowance=1e-9)
+    guard.enter_level(topo, around, x)
+    starts = cKDTree(x).query(points)[1]
+    assert guard.narrow[starts].any() and not guard.narrow[starts].all()
+    found = []
+    for padding in (0, 10 ** 9):           # two passes, then one
+        monkeypatch.setattr(containment, "ONE_PASS_PADDING", padding)
+        found.append(guard._depths(x, points, starts))
+    assert np.array_equal(found[0].depth, found[1].depth)
+    assert np.array_equal(found[0].face, found[1].face)
