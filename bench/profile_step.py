@@ -3,9 +3,10 @@
 Wraps the simulation's parts in timers (exclusive time: a part nested in another is not counted
 twice) and runs one benchmark cloud (bench/cases.py's seed, bench/run.py's make_cloud). Prints a
 markdown table; ``--save FILE.npz`` keeps the mesh for bench/metrics.py, ``--cprofile N`` prints the
-N costliest functions. Usage::
+N costliest functions. Run it as a module from the repository root, so that the tree's own
+``foil_addon`` is the one imported (before an editable install's)::
 
-    OMP_NUM_THREADS=1 python bench/profile_step.py bunny 2000 [--noise 0.005] [--save out.npz]
+    OMP_NUM_THREADS=1 python -m bench.profile_step bunny 2000 [--noise 0.005] [--save out.npz] [--cpu]
 """
 
 from __future__ import annotations
@@ -13,7 +14,6 @@ from __future__ import annotations
 import argparse
 import cProfile
 import functools
-import os
 import pstats
 import sys
 import time
@@ -21,10 +21,8 @@ from collections import defaultdict
 
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-from bench import cases  # noqa: E402
-from bench.run import make_cloud  # noqa: E402
+from bench import cases
+from bench.sampling import make_cloud
 
 TOTALS: dict = defaultdict(float)
 CALLS: dict = defaultdict(int)
@@ -63,40 +61,43 @@ def _timed_generator(name, fn):
     return wrapper
 
 
-# (part, module path, attribute): what a step calls, by the names the callers look them up with.
+# (part, module under foil_addon.core, attribute): what a step calls, patched where the callers
+# look them up (a module's attribute for ``module.name`` calls, the caller's own name otherwise).
 PARTS = [
-    ("forces", "simulation", "forces.rest_lengths"),
-    ("forces", "simulation", "forces.pressure_forces"),
-    ("forces", "simulation", "forces.spring_forces"),
-    ("forces", "simulation", "forces.stiffness_decay"),
-    ("forces", "simulation", "integrate.semi_implicit"),
-    ("forces", "simulation", "integrate.explicit_euler"),
-    ("forces", "simulation", "integrate.spring_laplacian"),
+    ("forces", "model.forces", "rest_lengths"),
+    ("forces", "model.forces", "pressure_forces"),
+    ("forces", "model.forces", "spring_forces"),
+    ("forces", "model.forces", "stiffness_decay"),
+    ("forces", "model.integrate", "semi_implicit"),
+    ("forces", "model.integrate", "explicit_euler"),
+    ("forces", "model.integrate", "spring_laplacian"),
+    ("forces", "constraints.attraction", "pressure_factor"),
     ("normals", "simulation", "vertex_normals"),
-    ("smoothing", "simulation", "contact.tangential_smoothing"),
+    ("smoothing", "constraints.contact", "tangential_smoothing"),
     ("smoothing", "simulation", "FoilSimulation._smoothing_weight"),
-    ("self-collision", "simulation", "contact.self_collision"),
-    ("contacts: support (k-d)", "simulation", "contact.support_contact"),
-    ("contacts: point-face mend", "simulation", "contact.point_face_contact"),
-    ("contacts: snap (k-d)", "simulation", "contact.snap"),
-    ("crossing guard: close pairs", "simulation", "close_face_pairs"),
-    ("crossing guard: test", "simulation", "crossing_guard"),
-    ("crowded marks", "simulation", "FoilSimulation._mark_crowded"),
-    ("fold guard", "simulation", "fold_guard"),
-    ("enclosure guard", "simulation", "Containment.guard"),
-    ("enclosure survey", "simulation", "Containment.survey"),
+    ("self-collision", "constraints.contact", "self_collision"),
+    ("contacts: support (k-d)", "constraints.contact", "support_contact"),
+    ("contacts: point-face mend", "constraints.contact", "point_face_contact"),
+    ("contacts: snap (k-d)", "constraints.contact", "snap"),
+    ("crossing guard: close pairs", "guards.step_guard", "close_face_pairs"),
+    ("crossing guard: test", "guards.step_guard", "crossing_guard"),
+    ("crowded marks", "guards.step_guard", "mark_crowded"),
+    ("fold guard", "guards.step_guard", "fold_guard"),
+    ("enclosure guard", "guards.containment", "Containment.guard"),
+    ("enclosure survey", "guards.containment", "Containment.survey"),
     ("validate (exact self-intersection)", "simulation", "has_self_intersection"),
-    ("remesh: collapses", "simulation", "collapse.collapse_fin_edges"),
-    ("remesh: facing vertices", "simulation", "contact.facing_vertices"),
-    ("remesh: splits", "simulation", "refine.split_long_edges"),
-    ("remesh: new topology", "simulation", "FoilSimulation._enter_topology"),
+    ("validate (exact self-intersection)", "topology_changes", "has_self_intersection"),
+    ("remesh: collapses", "remesh.collapse", "collapse_fin_edges"),
+    ("remesh: facing vertices", "constraints.contact", "facing_vertices"),
+    ("remesh: splits", "remesh.refine", "split_long_edges"),
+    ("remesh: new topology", "topology_changes", "TopologyChanges._enter_topology"),
     ("level: build", "simulation", "FoilSimulation._enter_level"),
-    ("final flip pass", "simulation", "flips.improve_by_flips"),
+    ("final flip pass", "remesh.flips", "improve_by_flips"),
     ("recording", "simulation", "FoilSimulation._record"),
     ("result", "simulation", "FoilSimulation.result"),
 ]
-HISTORY_PARTS = [("history tests: frames mapped", "FoilSimulation._history"),
-                 ("history tests: supports", "FoilSimulation._supports")]
+HISTORY_PARTS = [("history tests: frames mapped", "TopologyChanges._history"),
+                 ("history tests: supports", "TopologyChanges._supports")]
 
 
 def _resolve(root, dotted):
@@ -109,24 +110,21 @@ def _resolve(root, dotted):
 
 def install():
     import importlib
-    sim = importlib.import_module("foil_addon.core.simulation")
-    for part, _, dotted in PARTS:
-        owner, attr = _resolve(sim, dotted.replace("Containment.", "Containment."))
-        if dotted.startswith("Containment."):
-            owner = sim.Containment
-        if not hasattr(owner, attr):
-            continue
-        setattr(owner, attr, _timed(part, getattr(owner, attr)))
+    for part, module, dotted in PARTS:
+        owner, attr = _resolve(importlib.import_module("foil_addon.core." + module), dotted)
+        if hasattr(owner, attr):
+            setattr(owner, attr, _timed(part, getattr(owner, attr)))
+    changes = importlib.import_module("foil_addon.core.topology_changes")
     for part, dotted in HISTORY_PARTS:
-        owner, attr = _resolve(sim, dotted)
+        owner, attr = _resolve(changes, dotted)
         setattr(owner, attr, _timed_generator(part, getattr(owner, attr))
                 if attr == "_history" else _timed(part, getattr(owner, attr)))
     # Each history test is also timed as a whole (the frames' mapping is nested in it).
-    from foil_addon.core import collapse, flips
+    from foil_addon.core.remesh import collapse, flips
     collapse._fails_in_frames = _timed("history tests: collapses", collapse._fails_in_frames)
     make = flips._crossing_in_frames
     flips._crossing_in_frames = lambda *a, **k: _timed("history tests: flips", make(*a, **k))
-    return sim
+    return importlib.import_module("foil_addon.core.simulation")
 
 
 class NumpyCounter:
@@ -169,7 +167,7 @@ def main(argv=None):
         CLOCK[0] = time.process_time
     spec = next(c for c in cases.CLOUDS if c.name == args.cloud)
     cloud = make_cloud(spec, args.n, args.noise, cases.SEED)
-    from foil_addon.core import parallel
+    from foil_addon.core.geometry import parallel
     parallel.QUERY_WORKERS = 1
     sim_mod = install() if not args.no_parts else __import__(
         "foil_addon.core.simulation", fromlist=["x"])
@@ -185,7 +183,7 @@ def main(argv=None):
         level = sim.level_index
         counter = None
         if (args.count_steps and level == sim.plan.subdivisions
-                and len(counts) < args.count_steps and sim.iteration - sim._level_start > 5):
+                and len(counts) < args.count_steps and sim.iteration - sim.level_start > 5):
             counter = NumpyCounter()
             sys.setprofile(counter)
         t = CLOCK[0]()
