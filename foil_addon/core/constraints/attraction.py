@@ -28,6 +28,13 @@ def pressure_factor(x: np.ndarray, normals: np.ndarray, free: np.ndarray, tree, 
     ids = np.flatnonzero(free)
     if strength == 0 or len(ids) == 0:
         return factor
+    # Within an edge of an obstacle the ramp is 0 whichever obstacle is nearest: a query bounded
+    # by the edge prunes early, and only the vertices it finds nothing for need the full one.
+    gap, nearest = tree.query(x[ids], distance_upper_bound=edge, workers=parallel.workers(len(ids)))
+    far = np.flatnonzero(~np.isfinite(gap))
+    if len(far) == 0:
+        return factor
+    ids = ids[far]
     gap, nearest = tree.query(x[ids], workers=parallel.workers(len(ids)))
     ramp = np.clip(gap / edge - 1.0, 0.0, 1.0)
     towards = (obstacles[nearest] - x[ids]) / np.maximum(gap, 1e-300)[:, None]
