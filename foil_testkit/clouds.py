@@ -119,7 +119,7 @@ def merge_coincident(V, F):
 def models_dir() -> Path:
     """``$FOIL_MODELS_DIR``, else ../shared/models relative to the repository root."""
     env = os.environ.get("FOIL_MODELS_DIR")
-    return Path(env) if env else Path(__file__).resolve().parents[3] / "shared" / "models"
+    return Path(env) if env else Path(__file__).resolve().parents[2] / "shared" / "models"
 
 
 def model_path(name: str) -> Path:

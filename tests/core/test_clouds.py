@@ -110,3 +110,11 @@ def test_load_model_or_skip():
     assert point_mesh_distance(c.true_vertices, c.true_faces, c.points).max() < 1e-9
     with pytest.raises(FileNotFoundError):
         clouds.load_model("no-such-model")
+
+
+def test_the_models_folder_is_the_shared_folder_beside_the_repository(monkeypatch):
+    """Model-based tests skip when the folder is absent, so a wrong default would hide them all."""
+    from pathlib import Path
+    monkeypatch.delenv("FOIL_MODELS_DIR", raising=False)
+    root = Path(__file__).resolve().parents[2]
+    assert clouds.models_dir() == root.parent / "shared" / "models"
