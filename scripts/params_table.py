@@ -1,9 +1,11 @@
-"""Print the README's parameter table, generated from ``foil_addon/core/params.py``.
+"""Print the parameter tables, generated from ``foil_addon/core/params.py``.
 
-    .venv/bin/python scripts/params_table.py              # print the Markdown table
-    .venv/bin/python scripts/params_table.py --update README.md
-        # replace what is between <!-- params:start --> and <!-- params:end -->, and, when
-        # bench/summary.md exists, what is between <!-- bench:start --> and <!-- bench:end -->
+    .venv/bin/python scripts/params_table.py              # print the full Markdown table
+    .venv/bin/python scripts/params_table.py --update README.md docs/parameters.md
+        # in each file, replace what is between <!-- params:start --> and <!-- params:end --> (the
+        # full table) and between <!-- params-short:start --> and <!-- params-short:end --> (one
+        # line a parameter, the README's); when bench/summary.md exists, also what is between
+        # <!-- bench:start --> and <!-- bench:end -->
 
 Names, defaults, descriptions, units, paper symbols and groups are the metadata declared once
 on each ``FoilParams`` field (read through ``foil_addon.paramspec``, as the panel and both command
@@ -17,12 +19,11 @@ import re
 import sys
 from pathlib import Path
 
+from foil_addon import paramspec  # reads core/params.py; no bpy
+
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
-
-from foil_addon import paramspec  # noqa: E402  (reads core/params.py; no bpy)
-
 START, END = "<!-- params:start -->", "<!-- params:end -->"
+SHORT_START, SHORT_END = "<!-- params-short:start -->", "<!-- params-short:end -->"
 BENCH_START, BENCH_END = "<!-- bench:start -->", "<!-- bench:end -->"
 BENCH_SUMMARY = REPO / "bench" / "summary.md"   # written by bench/run.py
 
@@ -65,18 +66,40 @@ def table() -> str:
     return "\n".join(lines)
 
 
+def _gist(text: str, limit: int = 90) -> str:
+    """The first clause of a description, cut at a word before ``limit`` characters."""
+    first = re.split(r"(?<=[a-z0-9)])[.] ", text, maxsplit=1)[0].rstrip(".")
+    first = re.sub(r" \([^)]*\)$", "", first)
+    return first if len(first) <= limit else first[:limit].rsplit(" ", 1)[0] + " …"
+
+
+def short_table() -> str:
+    """One row a parameter: name, the paper's symbol, default, unit and the first sentence."""
+    lines = ["| Parameter | Paper | Default | What it does |", "| --- | --- | --- | --- |"]
+    for title, _reference, specs in paramspec.groups():
+        lines.append(f"| **{title}** | | | |")
+        for spec in specs:
+            lines.append(f"| `{spec.name}` | {_cell(spec.meta.paper or '—')} | {_default(spec)} | "
+                         f"{_gist(_effect(spec))} |")
+    return "\n".join(lines)
+
+
 def replace_block(source: str, start: str, end: str, text: str, where: str) -> str:
     """``source`` with what is between the markers ``start`` and ``end`` replaced by ``text``."""
     pattern = re.compile(re.escape(start) + r".*?" + re.escape(end), re.S)
     if not pattern.search(source):
-        raise SystemExit(f"{where}: markers {start} ... {end} not found")
+        return source
     return pattern.sub(lambda _m: f"{start}\n{text.strip()}\n{end}", source, count=1)
 
 
-def update(path: Path, text: str) -> bool:
-    """Write the parameter table (and bench/summary.md, if any) into ``path``; True if changed."""
+def update(path: Path) -> bool:
+    """Write the parameter tables whose markers ``path`` has (and bench/summary.md, if any);
+    True if the file changed."""
     source = path.read_text()
-    new = replace_block(source, START, END, text, str(path))
+    if START not in source and SHORT_START not in source:
+        raise SystemExit(f"{path}: no {START} or {SHORT_START} markers")
+    new = replace_block(source, START, END, table(), str(path))
+    new = replace_block(new, SHORT_START, SHORT_END, short_table(), str(path))
     if BENCH_SUMMARY.is_file():
         new = replace_block(new, BENCH_START, BENCH_END, BENCH_SUMMARY.read_text(), str(path))
     if new != source:
@@ -86,16 +109,16 @@ def update(path: Path, text: str) -> bool:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--update", type=Path, metavar="README.md",
-                        help="write the table between the params markers of this file")
+    parser.add_argument("--update", type=Path, nargs="+", metavar="FILE",
+                        help="write the tables between the params markers of these files")
+    parser.add_argument("--short", action="store_true", help="print the one-line-a-parameter table")
     args = parser.parse_args(argv)
-    text = table()
-    if args.update:
-        changed = update(args.update, text)
-        print(f"{args.update}: {'updated' if changed else 'already up to date'} (parameters"
+    for path in args.update or []:
+        changed = update(path)
+        print(f"{path}: {'updated' if changed else 'already up to date'} (parameters"
               + (", benchmark summary" if BENCH_SUMMARY.is_file() else "") + ")")
-    else:
-        print(text)
+    if not args.update:
+        print(short_table() if args.short else table())
     return 0
 
 
