@@ -164,10 +164,9 @@ def summary_table(results) -> str:
     """One row per method: the README's table."""
     rows = results["rows"]
     sizes = sorted({r.get("n") for r in rows if r.get("n") and r.get("cloud") not in ("paper_box", "coplanar4")})
-    head = ["method", "runs ok", "closed manifold, no self-int.", "median enclosed",
-            "median components (max)", "median genus (max; n/a: not closed)",
-            "median Chamfer / diag", "median Hausdorff / diag", "median min-angle p5"]
-    head += [f"median time {_size_label(n)} (s)" for n in sizes]
+    head = ["method", "ran", "valid", "enclosed", "pieces (max)", "genus (max)",
+            "Chamfer", "min-angle p5"]
+    head += [f"{_size_label(n)} (s)" for n in sizes]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for method in _methods_in(rows):
         mine = [r for r in rows if r["method"] == method and r.get("status") != "not run"]
@@ -192,7 +191,7 @@ def summary_table(results) -> str:
         cells = [_label(method), f"{len(ok)}/{len(mine)}",
                  f"{sum(valid)}/{len(valid)}" if valid else "-", _pct(med("enclosed")),
                  f"{median(comps):g} ({max(comps)})" if comps else "-", genus,
-                 _num(med("chamfer")), _num(med("hausdorff")), _num(med("min_angle_p5"))]
+                 _num(med("chamfer")), _num(med("min_angle_p5"))]
         for n in sizes:
             ts = [r["time_s"] for r in ok if r.get("n") == n and r.get("time_s") is not None]
             cells.append(_secs(median(ts)) if ts else "-")

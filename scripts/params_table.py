@@ -66,7 +66,7 @@ def table() -> str:
     return "\n".join(lines)
 
 
-def _gist(text: str, limit: int = 90) -> str:
+def _gist(text: str, limit: int = 72) -> str:
     """The first clause of a description, cut at a word before ``limit`` characters."""
     first = re.split(r"(?<=[a-z0-9)])[.] ", text, maxsplit=1)[0].rstrip(".")
     first = re.sub(r" \([^)]*\)$", "", first)
