@@ -35,8 +35,8 @@ from .params import FoilParams
 
 GIB = 1 << 30
 DEFAULT_CEILING = 2 * GIB
-BYTES_PER_POINT = 3500          # measured 3071, and more since the core's containment pass
-BYTES_PER_VERTEX = 2200         # measured 2130
+BYTES_PER_POINT = 3500          # scripts/measure_memory.py: 3,071, and the enclosure guard's tables
+BYTES_PER_VERTEX = 2200         # scripts/measure_memory.py: 2,130
 BYTES_PER_FRAME_VERTEX = 33     # measured 32.7: float32 xyz while running, in WrapResult.frames,
                                 # and the float64 frame result() maps through the levels
 SHAPE_KEY_BYTES_PER_VERTEX = 12  # Blender's float32 xyz per key point

@@ -215,7 +215,8 @@ class FoilParams:
             "better triangles, the same vertices).")
     min_angle: float = param(
         15.0, group="Smoothing and Refinement", unit="degrees", paper="θ_min", min=0.0, max=60.0,
-        max_open=True, doc="Quality threshold reported by the per-iteration validation.")
+        max_open=True, doc="Quality threshold for reports: the demo counts the final faces with a smaller "
+            "angle (the simulation does not read it; the per-frame minimum is in the stats).")
 
     # Convergence
     epsilon: float | None = param(

@@ -1,7 +1,7 @@
 """Triangle-mesh building blocks shared by the simulation: edges, incidence, normals, subdivision.
 
-Everything is vectorised over faces or edges; scatter-adds go through precomputed sparse matrices,
-which is 10-60x faster than ``np.add.at`` on (n, 3) arrays.
+Everything is vectorised over faces or edges; scatter-adds go through precomputed sparse matrices
+(``np.add.at`` on (n, 3) arrays takes a slow path).
 """
 
 from __future__ import annotations

@@ -20,8 +20,8 @@ from ..params import FoilParams
 
 COARSE_VERTICES = 1000          # vertices aimed at on the coarsest level
 VERTICES_PER_POINT = 0.75       # final foil vertices per cloud point, by default: at 0.5 the
-                                # 20k models came 10-17% farther from their surfaces for 25%
-                                # less time (docs/design.md, "The final resolution")
+                                # 20k models come 10-17% farther from their surfaces for 25%
+                                # less time (docs/design.md, "Coarse-to-fine levels")
 AUTO_VERTICES = (2562, 100_000) # and the bounds of that default
 STRING_STEP = 0.3               # strings are sampled every this many foil edges
 CONTACT_THICKNESS = 0.01        # default contact thickness, in point spacings, and its floor in
