@@ -8,6 +8,7 @@ command line or Dask missing. Shown by tests/batch/test_batch.py.
 from __future__ import annotations
 
 import argparse
+import io
 import sys
 import time
 from pathlib import Path
@@ -108,7 +109,7 @@ def main(argv=None) -> int:
         else:
             rows.append({**row, "status": "skipped"})
     progress = Progress(len(jobs) + len(refused), skipped=len(rows) - len(refused),
-                        stream=open("/dev/null", "w") if ns.quiet else None)
+                        stream=io.StringIO() if ns.quiet else None)
     for row in rows[:len(refused)]:
         progress.update(row)
     written = [time.perf_counter()]
