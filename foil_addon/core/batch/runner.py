@@ -11,9 +11,11 @@ from __future__ import annotations
 
 import logging
 import os
+import uuid
 from contextlib import contextmanager
+from pathlib import Path
 
-from ..budget import estimate
+from ..budget import DEFAULT_CEILING, check_memory
 from ..params import FoilParams
 from .discovery import Job
 from .report import failed_row
@@ -39,9 +41,14 @@ def require_dask():
 
 
 def memory_limit(jobs: list[Job], params: FoilParams) -> int:
-    """Bytes a worker may use: the core's estimate for the biggest cloud, with headroom."""
+    """Bytes a worker may use: the core's estimate for the biggest cloud (with fewer frames if
+    the core would record fewer to fit its ceiling, the ceiling if it would refuse), and room."""
     biggest = max((job.points for job in jobs), default=0)
-    return int(HEADROOM * estimate(max(biggest, 4), params).total) + WORKER_BASE
+    try:
+        need = check_memory(max(biggest, 4), params).total
+    except ValueError:  # the core refuses that cloud before allocating: the others decide
+        need = DEFAULT_CEILING
+    return int(HEADROOM * need) + WORKER_BASE
 
 
 @contextmanager
@@ -59,7 +66,7 @@ def connect(*, workers: int | None = None, scheduler: str | None = None,
             return
         with distributed.LocalCluster(
                 n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                memory_limit=memory or "auto", dashboard_address=None,
+                memory_limit=memory or "auto", dashboard_address=":0",  # any free port
                 silence_logs=logging.ERROR) as cluster, distributed.Client(cluster) as client:
             yield client
 
@@ -67,10 +74,10 @@ def connect(*, workers: int | None = None, scheduler: str | None = None,
 def run_jobs(client, jobs: list[Job], params: FoilParams, timeout: float | None, on_row):
     """Wrap every job on ``client``'s workers; ``on_row(row)`` as each one ends, done or not."""
     distributed = require_dask()
-    futures = {}
+    futures, run = {}, uuid.uuid4().hex[:8]   # keys of this run only, named for the dashboard
     for job in jobs:
-        future = client.submit(wrap_file, job, params, timeout, pure=False,
-                               key=f"foil-{job.sha256[:12]}-{len(futures)}", priority=job.points)
+        future = client.submit(wrap_file, job, params, timeout, pure=False, priority=job.points,
+                               key=f"foil-{Path(job.relative).name}-{run}-{len(futures)}")
         futures[future] = job
     for future in distributed.as_completed(futures):
         job = futures[future]
