@@ -17,10 +17,11 @@ import pytest
 pytest.importorskip("distributed")
 psutil = pytest.importorskip("psutil")
 
-from foil_addon.core import FoilParams, clouds, wrap  # noqa: E402
+from foil_addon.core import FoilParams, wrap  # noqa: E402
 from foil_addon.core.batch.cli import main  # noqa: E402
-from foil_addon.core.plyio import write_ply  # noqa: E402
-from foil_addon.core.pointio import read_mesh  # noqa: E402
+from foil_addon.core.fileio.plyio import write_ply  # noqa: E402
+from foil_addon.core.fileio.pointio import read_mesh  # noqa: E402
+from foil_testkit import clouds  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 PARAMS = ["--param", "target_vertices=100", "--param", "max_iterations=400"]

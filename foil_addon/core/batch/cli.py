@@ -13,8 +13,8 @@ import sys
 import time
 from pathlib import Path
 
+from ..fileio.pointio import MESH_SUFFIXES, POINT_SUFFIXES
 from ..params import FoilParams
-from ..pointio import MESH_SUFFIXES, POINT_SUFFIXES
 from .discovery import find_jobs
 from .report import Progress, failed_row, write_report
 from .resume import finished_row, remove_partials

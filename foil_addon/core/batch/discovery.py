@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..pointio import POINT_SUFFIXES
+from ..fileio.pointio import POINT_SUFFIXES
 
 FRAMES_SUFFIX = ".frames.npz"
 RECORD_SUFFIX = ".foil.json"

@@ -15,11 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import parallel
 from ..budget import estimate
+from ..fileio.pointio import read_points, write_mesh
+from ..geometry import parallel
+from ..geometry.quality import bbox_diagonal, edge_topology, enclosure, has_self_intersection
 from ..params import FoilParams
-from ..pointio import read_points, write_mesh
-from ..quality import bbox_diagonal, edge_topology, enclosure, has_self_intersection
 from ..simulation import wrap
 from .discovery import Job
 from .report import failed_row, new_row
