@@ -119,17 +119,19 @@ def test_a_killed_batch_resumes_to_the_outputs_of_an_uninterrupted_one(tmp_path)
     batch = subprocess.Popen([sys.executable, "-m", "foil_addon.core", "batch", str(src), "-o",
                               str(out), *options], cwd=ROOT, stdout=subprocess.DEVNULL,
                              stderr=subprocess.DEVNULL)
-    seen_complete = set()
-    try:
+    workers = []
+    try:  # until the first file is done, every output under a final name must be a whole one
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and batch.poll() is None:
-            records = [p for p in out.rglob("*.foil.json")] if out.exists() else []
-            if records:
+            finished = _finished_names(out) if out.exists() else set()
+            for name in finished & set(outputs):
+                assert _same_output(out / name, ref / name), name
+            if any(name.endswith(".foil.json") for name in finished):
                 break
             time.sleep(0.005)
         workers = psutil.Process(batch.pid).children(recursive=True)
-        batch.kill()
     finally:
+        batch.kill()
         batch.wait()
     assert batch.returncode == -9, "the batch ended before any file was done: nothing to kill"
     gone, alive = psutil.wait_procs(workers, timeout=20)
@@ -138,13 +140,12 @@ def test_a_killed_batch_resumes_to_the_outputs_of_an_uninterrupted_one(tmp_path)
     assert not alive, "worker processes outlived the killed batch"
 
     finished = _finished_names(out)
-    for name in finished & set(outputs):  # every file under a final name is a whole one
+    for name in finished & set(outputs):  # and so after the kill
         assert _same_output(out / name, ref / name), name
-        seen_complete.add(name)
     done_before = {n for n in finished if n.endswith(".foil.json")}
     assert 1 <= len(done_before) < len(names)
 
-    assert main([str(out.parent / "in"), "-o", str(out), *options]) == 0
+    assert main([str(src), "-o", str(out), *options]) == 0
     rows = _report(out)
     skipped = {name for name, row in rows.items() if row["status"] == "skipped"}
     assert len(skipped) == len(done_before)
