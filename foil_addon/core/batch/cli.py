@@ -121,11 +121,17 @@ def main(argv=None) -> int:
             write_report(out_dir, rows)
             written[0] = time.perf_counter()
 
-    if pending:
-        with connect(workers=ns.workers, scheduler=ns.scheduler,
-                     memory=memory_limit(pending, params)) as client:
-            run_jobs(client, pending, params, ns.timeout, on_row)
-    write_report(out_dir, rows)
+    try:
+        if pending:
+            with connect(workers=ns.workers, scheduler=ns.scheduler,
+                         memory=memory_limit(pending, params)) as client:
+                run_jobs(client, pending, params, ns.timeout, on_row)
+    except OSError as exc:  # TimeoutError too: no scheduler at that address
+        print(f"error: no Dask scheduler to run on ({ns.scheduler or 'local'}): {exc}",
+              file=sys.stderr)
+        return 2
+    finally:  # also when interrupted: the files done so far are in the report
+        write_report(out_dir, rows)
     failed = [r for r in rows if r["status"] == "failed"]
     if not ns.quiet:
         done = sum(r["status"] == "done" for r in rows)
