@@ -2,9 +2,8 @@
 
     blender -b --command foil cloud.ply -o cloud_foil.blend --pressure 2 --target-vertices 20000
     blender -b --command foil scene.blend --object Scan -o scene_foil.blend --preset "Quick preview"
-    blender -b --command foil batch scans/ -o blends/ --workers 2 --preset "Quick preview"
 
-IN is a point file (any type ``core.fileio.pointio.read_points`` reads: .ply .xyz .txt .csv .obj .npy),
+IN is a point file (any type ``core.pointio.read_points`` reads: .ply .xyz .txt .csv .obj .npy),
 which becomes a vertex-only mesh object named after the file in a new empty scene, or a .blend file
 with ``--object NAME`` (default: its active object). OUT gets the source and its animated foil.
 Every FoilParams field is an option (``--resolution``, ``--self-collision/--no-self-collision``,
@@ -111,9 +110,6 @@ def _load_source(args):
 
 def main(argv: list[str]) -> int:
     """The ``foil`` command; ``argv`` are the arguments after ``--command foil``."""
-    if argv[:1] == ["batch"]:  # a folder of point files, one Blender per file: cli_batch.py
-        from .cli_batch import main as batch_main
-        return batch_main(argv[1:])
     try:
         args = build_parser().parse_args(argv)
     except SystemExit as exc:  # argparse printed usage (or --help)

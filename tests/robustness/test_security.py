@@ -11,7 +11,13 @@ import pytest
 from foil_addon import presets
 
 ROOT = Path(__file__).resolve().parents[2]
-ADDON_FILES = sorted((ROOT / "foil_addon").rglob("*.py")) + [ROOT / "__init__.py"]
+# What the zip ships: the manifest leaves out foil_addon/core/batch/ (the command line's Dask
+# batch, with its network and worker processes, is no part of the add-on).
+_NOT_SHIPPED = [p.strip("/") for p in tomllib.loads((ROOT / "blender_manifest.toml").read_text())
+                ["build"]["paths_exclude_pattern"] if p.startswith("/foil_addon/")]
+ADDON_FILES = sorted(p for p in (ROOT / "foil_addon").rglob("*.py")
+                     if not any(p.relative_to(ROOT).as_posix().startswith(e) for e in _NOT_SHIPPED)
+                     ) + [ROOT / "__init__.py"]
 FORBIDDEN_MODULES = {"socket", "urllib", "requests", "http", "subprocess", "ftplib", "pickle",
                      "marshal", "shelve"}
 FORBIDDEN_CALLS = {"eval", "exec", "compile", "__import__"}

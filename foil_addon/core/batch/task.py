@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import hashlib
 import os
-import socket
+import platform
 import threading
 import time
 from pathlib import Path
@@ -110,7 +110,7 @@ def _write_frames(path, result) -> None:
 def wrap_file(job: Job, params: FoilParams, timeout: float | None = None) -> dict:
     """The report row of ``job``; its outputs and record are on disk when the row says done."""
     parallel.QUERY_WORKERS = 1   # one single-threaded worker per core: no query threads
-    worker = f"{socket.gethostname()}:{os.getpid()}"
+    worker = f"{platform.node()}:{os.getpid()}"
     deadline = Deadline(timeout)
     memory = PeakMemory()
     figures = {"worker": worker, "points": None}
