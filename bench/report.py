@@ -188,6 +188,24 @@ HOW_MEASURED = [
 ]
 
 
+BATCH_RESULTS = os.path.join(ROOT, "bench", "results", "batch", "results.json")
+
+
+def batch_section(path: str = BATCH_RESULTS) -> str:
+    """The batch command's speedup on the 2k clouds (bench/batch_speedup.py writes the file)."""
+    if not os.path.isfile(path):
+        return "Not measured: run `.venv/bin/python bench/batch_speedup.py`."
+    with open(path) as fh:
+        batch = json.load(fh)
+    wall = batch.get("median_wall_s") or {}
+    return (f"`python -m foil_addon.core batch` over the {len(batch.get('clouds') or {})} clouds of "
+            f"the 2k tier, the whole command timed (cluster start included), median of the runs: "
+            f"1 worker {wall.get('1', '-')} s, 2 workers {wall.get('2', '-')} s, "
+            f"**{batch.get('speedup_2_over_1', '-')}x** on {batch.get('cpu_count', '?')} cores "
+            f"(`{batch.get('command', 'bench/batch_speedup.py')}`). The speedup is bounded by the "
+            "slowest cloud and the cluster's start.")
+
+
 def benchmarks_md(results, figure_rel) -> str:
     rows = results["rows"]
     mode = results.get("mode")
@@ -228,6 +246,10 @@ def benchmarks_md(results, figure_rel) -> str:
         "## Foil iterations",
         "",
         foil_table(rows),
+        "",
+        "## Batches: two Dask workers over one",
+        "",
+        batch_section(),
         "",
         "## How it is measured",
         "",
