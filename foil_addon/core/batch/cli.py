@@ -1,8 +1,10 @@
 """``python -m foil_addon.core batch IN_DIR -o OUT_DIR [options]``: every point file under IN_DIR
-wrapped into OUT_DIR at the same relative path, on Dask, resumable, with a report.
+wrapped into OUT_DIR at the same relative path, on Dask, resumable, with a report; with
+``--blend``, an animated .blend per file, each from its own headless Blender (``blend``).
 
 Exit status: 0 every file done or skipped, 1 some file failed (see OUT_DIR/report.csv), 2 bad
-command line or Dask missing. Shown by tests/batch/test_batch.py.
+command line, Dask or Blender missing. Shown by tests/batch/test_batch.py and
+test_batch_blend.py.
 """
 
 from __future__ import annotations
@@ -15,10 +17,12 @@ from pathlib import Path
 
 from ..fileio.pointio import MESH_SUFFIXES, POINT_SUFFIXES
 from ..params import FoilParams
+from .blend import BLEND_SUFFIX, BlendTask, find_blender
 from .discovery import find_jobs
 from .report import Progress, failed_row, write_report
 from .resume import finished_row, remove_partials
 from .runner import DaskMissing, connect, memory_limit, require_dask, run_jobs
+from .task import wrap_file
 
 REPORT_EVERY = 2.0   # seconds between rewrites of the report while the batch runs
 _TRUE, _FALSE = ("true", "yes", "on", "1"), ("false", "no", "off", "0")
@@ -39,6 +43,12 @@ def build_parser() -> argparse.ArgumentParser:
                         help="mesh format (default ply)")
     parser.add_argument("--frames", action="store_true",
                         help="also write the recorded frames as NAME.frames.npz, for animation")
+    parser.add_argument("--blend", action="store_true",
+                        help="an animated .blend (shape keys) per file instead of a mesh, each "
+                             "from its own 'BLENDER -b --command foil' process")
+    parser.add_argument("--blender", metavar="PATH",
+                        help="the Blender executable for --blend (default: $BLENDER, else "
+                             "blender on PATH; the same path on every worker)")
     parser.add_argument("--preset", help="a named parameter set of presets.json")
     parser.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                         help="a FoilParams field (repeatable; 'auto' for None), over the preset")
@@ -93,7 +103,11 @@ def main(argv=None) -> int:
             raise ValueError("--workers must be at least 1")
         if ns.timeout is not None and not ns.timeout > 0:
             raise ValueError("--timeout must be positive")
-        jobs, refused = find_jobs(ns.input, ns.output, ns.pattern, "." + ns.format, ns.frames)
+        if ns.blend and ns.frames:
+            raise ValueError("--frames is for meshes: a .blend has the frames as shape keys")
+        task = BlendTask(find_blender(ns.blender)) if ns.blend else wrap_file
+        suffix = BLEND_SUFFIX if ns.blend else "." + ns.format
+        jobs, refused = find_jobs(ns.input, ns.output, ns.pattern, suffix, ns.frames)
     except (ValueError, OSError, DaskMissing) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -125,7 +139,7 @@ def main(argv=None) -> int:
         if pending:
             with connect(workers=ns.workers, scheduler=ns.scheduler,
                          memory=memory_limit(pending, params)) as client:
-                run_jobs(client, pending, params, ns.timeout, on_row)
+                run_jobs(client, pending, params, ns.timeout, on_row, task)
     except OSError as exc:  # TimeoutError too: no scheduler at that address
         print(f"error: no Dask scheduler to run on ({ns.scheduler or 'local'}): {exc}",
               file=sys.stderr)

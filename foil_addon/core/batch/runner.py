@@ -71,12 +71,14 @@ def connect(*, workers: int | None = None, scheduler: str | None = None,
             yield client
 
 
-def run_jobs(client, jobs: list[Job], params: FoilParams, timeout: float | None, on_row):
-    """Wrap every job on ``client``'s workers; ``on_row(row)`` as each one ends, done or not."""
+def run_jobs(client, jobs: list[Job], params: FoilParams, timeout: float | None, on_row,
+             task=wrap_file):
+    """``task(job, params, timeout)`` for every job on ``client``'s workers (``wrap_file``, or a
+    ``blend.BlendTask``); ``on_row(row)`` as each one ends, done or not."""
     distributed = require_dask()
     futures, run = {}, uuid.uuid4().hex[:8]   # keys of this run only, named for the dashboard
     for job in jobs:
-        future = client.submit(wrap_file, job, params, timeout, pure=False, priority=job.points,
+        future = client.submit(task, job, params, timeout, pure=False, priority=job.points,
                                key=f"foil-{Path(job.relative).name}-{run}-{len(futures)}")
         futures[future] = job
     for future in distributed.as_completed(futures):
