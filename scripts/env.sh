@@ -19,8 +19,9 @@ if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
   echo "$want" > "$stamp"
 fi
 # The project itself, editable (foil_addon and foil_testkit importable from anywhere).
-if ! "$VENV/bin/python" -c "import foil_testkit" >/dev/null 2>&1 || \
-   [ "$("$VENV/bin/python" -c "import foil_addon, os; print(os.path.dirname(os.path.dirname(foil_addon.__file__)))" 2>/dev/null)" != "$ROOT" ]; then
+# (asked from / : from the root, "python -c" would find the tree's packages without the install)
+installed="$(cd / && "$VENV/bin/python" -c "import foil_testkit, foil_addon, os; print(os.path.dirname(os.path.dirname(foil_addon.__file__)))" 2>/dev/null || true)"
+if [ "$installed" != "$ROOT" ]; then
   "$VENV/bin/python" -m pip install --quiet --no-deps -e "$ROOT"
 fi
 export FOIL_PY="$VENV/bin/python"
