@@ -1,10 +1,15 @@
 """Self-intersection of a triangle mesh: AABB broad phase on k-d trees, exact narrow phase.
 
-Adjacent faces are judged by what they share: one vertex -> they intersect only if the edge
-opposite the shared vertex of one meets the other; one edge -> only if they are coplanar and fold
-onto each other; three vertices -> a duplicated face, always reported. Faces with a repeated vertex
-index are skipped (``degenerate_faces`` reports them). Distinct vertices at the same position are
-not merged, so an unwelded mesh reports its seams: weld first.
+Exact means no tolerance anywhere: closed triangles, so faces that share no vertex and touch
+(a vertex on a face, 1e-300 across it or not at all) intersect. Adjacent faces are judged by what
+they share: one vertex -> they intersect only if the edge opposite the shared vertex of one meets
+the other; one edge -> only if they are coplanar and fold onto each other; three vertices -> a
+duplicated face, always reported. Faces with a repeated vertex index or exactly collinear corners
+have no plane and are skipped (``degenerate_by_sign``; ``quality.degenerate_faces`` reports them).
+Distinct vertices at the same position are not merged, so an unwelded mesh reports its seams.
+The broad phase widens its searches by more than their round-off, and the float filters only
+rule out pairs by a proven bound: the verdicts are those of exact arithmetic on the coordinates
+(test_exact_intersect.py).
 """
 
 from __future__ import annotations
@@ -15,13 +20,20 @@ from typing import Iterable
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .tritri import plane_values, segment_triangle, triangles_intersect
-from .vectors import cross
+from .exact import orient, orient2
+from .tritri import plane_values, projection_axis, segment_triangle, triangles_intersect
 
 _CHUNK = 100_000  # pairs per exact test batch
 _BROAD_CAP = 4_000_000  # candidate pairs per broad-phase piece
 _MAX_BINS = 8
 _PROBES = 512  # faces whose neighbours are counted to estimate a search's pairs
+
+
+def _slack(lo: np.ndarray, hi: np.ndarray) -> float:
+    """What the box centres' and half sizes' rounding (and the trees' distances) can be off by,
+    with room to spare: the searches widen by it, so closed boxes that only touch are found."""
+    reach = max(float(np.abs(lo).max(initial=0.0)), float(np.abs(hi).max(initial=0.0)))
+    return 16.0 * np.finfo(np.float64).eps * reach + np.finfo(np.float64).tiny
 
 
 def _size_bins(h: np.ndarray) -> list[np.ndarray]:
@@ -91,9 +103,10 @@ def candidate_chunks(V: np.ndarray, F: np.ndarray, faces: np.ndarray | None = No
     trees = [cKDTree(centre[b]) for b in bins]
     radius = [hmax[b].max() for b in bins]
     rng = np.random.default_rng(0)
+    slack = _slack(lo, hi)
     for a in range(len(bins)):
         for b in range(a, len(bins)):
-            r = radius[a] + radius[b]
+            r = (radius[a] + radius[b]) * (1.0 + 4.0 * np.finfo(np.float64).eps) + slack
             parts = _parts(trees[a], bins[a], trees[b], r, rng)
             if len(parts) == 1 and a == b:
                 yield _overlapping(bins[a][trees[a].query_pairs(r, p=np.inf,
@@ -118,11 +131,6 @@ def _one_side(tri: np.ndarray, pts: np.ndarray) -> np.ndarray:
     return (d > 0).all(axis=1) | (d < 0).all(axis=1)
 
 
-def _shrunk(T: np.ndarray, amount: float = 1e-6) -> np.ndarray:
-    """Triangles moved ``amount`` of the way towards their centroids."""
-    return T + amount * (T.mean(axis=1, keepdims=True) - T)
-
-
 def _corner_matches(Fi: np.ndarray, Fj: np.ndarray) -> np.ndarray:
     """(k, 3, 3) bool: corner a of face i is corner b of face j, for each pair of rows."""
     return Fi[:, :, None] == Fj[:, None, :]
@@ -138,11 +146,7 @@ def pairs_intersect(V: np.ndarray, F: np.ndarray, pairs: np.ndarray) -> np.ndarr
     out = shared == 3
     sel = np.flatnonzero(shared == 0)
     if len(sel):
-        hit = triangles_intersect(V[Fi[sel]], V[Fj[sel]])
-        k = np.flatnonzero(hit)   # touches seen through round-off do not survive shrinking
-        if len(k):
-            hit[k] = triangles_intersect(_shrunk(V[Fi[sel[k]]]), _shrunk(V[Fj[sel[k]]]))
-        out[sel] = hit
+        out[sel] = triangles_intersect(V[Fi[sel]], V[Fj[sel]])    # touching counts
     sel = np.flatnonzero(shared == 1)
     if len(sel):
         # Rotate each face so that the shared vertex comes first; test the opposite edges.
@@ -150,18 +154,14 @@ def pairs_intersect(V: np.ndarray, F: np.ndarray, pairs: np.ndarray) -> np.ndarr
         rot = (np.arange(3)[None, :] + np.stack([ki, kj])[..., None]) % 3
         Ti = V[np.take_along_axis(Fi[sel], rot[0], axis=1)]
         Tj = V[np.take_along_axis(Fj[sel], rot[1], axis=1)]
-        # Most fans are locally convex: an opposite edge strictly on one side of the other plane
-        # cannot meet it, which settles most pairs before any Pluecker test.
+        # They meet beyond the shared corner iff the edge opposite it in one meets the other
+        # (closed: touching counts; that edge does not hold the corner). Most fans are locally
+        # convex: an opposite edge strictly on one side of the other plane cannot meet it, which
+        # settles most pairs before any Pluecker test.
         hit = np.zeros(len(sel), dtype=bool)
         for A, B in ((Ti, Tj), (Tj, Ti)):
             k = np.flatnonzero(~hit & ~_one_side(B, A[:, 1:]))
             hit[k] = segment_triangle(A[k, 1], A[k, 2], B[k])
-        # A hit may only be the shared corner itself seen through round-off (coplanar faces whose
-        # edges are collinear, as midpoint subdivision makes): a real crossing survives shrinking
-        # both faces a little towards their centroids, a touch at the shared vertex does not.
-        k = np.flatnonzero(hit)
-        if len(k):
-            hit[k] = triangles_intersect(_shrunk(Ti[k]), _shrunk(Tj[k]))
         out[sel] = hit
     sel = np.flatnonzero(shared == 2)
     if len(sel):
@@ -172,9 +172,25 @@ def pairs_intersect(V: np.ndarray, F: np.ndarray, pairs: np.ndarray) -> np.ndarr
         w = V[Fi[sel][rows, (ka + 2) % 3]]
         a = V[Fi[sel][rows, ka]]
         b = V[Fj[sel][rows, kb]]
-        na, nb = cross(w - u, a - u), cross(w - u, b - u)
-        coplanar = np.einsum("nk,nk->n", b - u, na) == 0
-        out[sel] = coplanar & (np.einsum("nk,nk->n", na, nb) > 0)
+        fold = orient(u, w, a, b) == 0                      # coplanar, exactly
+        if fold.any():
+            k = np.flatnonzero(fold)
+            axis, side_a = projection_axis(np.stack([u[k], w[k], a[k]], axis=1))
+            side_b = orient2(u[k], w[k], b[k], axis)
+            fold[k] = np.sign(side_a) * np.sign(side_b) > 0   # same side of uw
+        out[sel] = fold
+    return out
+
+
+def degenerate_by_sign(V, F) -> np.ndarray:
+    """(m,) bool: faces with a repeated vertex index or exactly collinear corners (no plane)."""
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
+    out = (F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 2] == F[:, 0])
+    rest = np.flatnonzero(~out)
+    for s in range(0, len(rest), 4 * _CHUNK):
+        rows = rest[s:s + 4 * _CHUNK]
+        out[rows] = projection_axis(V[F[rows]])[1] == 0
     return out
 
 
@@ -188,7 +204,7 @@ def self_intersections(V, F, max_pairs: int | None = None) -> np.ndarray:
     F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
     if len(F) < 2:
         return np.zeros((0, 2), dtype=np.int64)
-    ok = (F[:, 0] != F[:, 1]) & (F[:, 1] != F[:, 2]) & (F[:, 2] != F[:, 0])
+    ok = ~degenerate_by_sign(V, F)
     found = [np.zeros((0, 2), dtype=np.int64)]
     total = 0
     for pairs in candidate_chunks(V, F, np.flatnonzero(ok)):
@@ -232,12 +248,13 @@ def _box_candidates(lo, hi, F, faces, apart, others=None):
     every = [(others[b], cKDTree(centre[others[b]]), half[others[b]].max())
              for b in _size_bins(half[others])]
     rng = np.random.default_rng(0)
+    slack = _slack(lo, hi)
     found_rows, found_others, count = [], [], 0
     for rows in _size_bins(half[faces]):
         mine = faces[rows]
         tree = cKDTree(centre[mine])
         for near_faces, other_tree, other_half in every:
-            r = half[mine].max() + other_half
+            r = (half[mine].max() + other_half) * (1.0 + 4.0 * np.finfo(np.float64).eps) + slack
             for part, sub in _parts(tree, np.arange(len(mine)), other_tree, r, rng):
                 near = sub.sparse_distance_matrix(other_tree, r, p=np.inf, output_type="ndarray")
                 i, j = part[near["i"]], near_faces[near["j"]]

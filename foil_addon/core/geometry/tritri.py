@@ -3,9 +3,10 @@
 Two closed triangles meet iff an edge of one meets the other (the ends of their intersection lie on
 edges). An edge meets a triangle it is not coplanar with iff its ends are not strictly on one side
 of the plane and the three Pluecker orientations against the triangle's edges agree in sign
-(zeros included, so touching counts). Coplanar cases go to a 2D separating-axis test. Only signs
-of orientation determinants are used (``exact.orient``: float64 with exact integer arithmetic where
-round-off could flip the sign): no tolerances, no divisions. Before them, a float separating-axis
+(zeros included, so touching counts). Coplanar cases go to a 2D test on the orientations seen
+along one coordinate axis. Only signs of orientation determinants are used (``exact.orient`` and
+``exact.orient2``: float64 with exact integer arithmetic where round-off could flip the sign): no
+tolerances, no divisions. Triangles must have a plane (corners not collinear). Before them, a float separating-axis
 filter (``separated``) sets apart the pairs whose gap is far beyond round-off; it can only say
 "apart" where the exact test would, so the verdicts are the same, at a fraction of the cost where
 pairs lie nearly in one plane.
@@ -15,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .exact import orient
+from .exact import orient, orient2
 from .vectors import cross
 
 _NEXT = [1, 2, 0]
@@ -25,7 +26,6 @@ _NEXT = [1, 2, 0]
 # less than the smallest normal number, which the bound adds.
 _SEPARATION_ERROR = 8.0 * np.finfo(np.float64).eps
 _UNDERFLOW = np.finfo(np.float64).tiny
-_DROP = np.array([[1, 2], [0, 2], [0, 1]])
 
 
 def plane_values(tri: np.ndarray, pts: np.ndarray) -> np.ndarray:
@@ -41,22 +41,52 @@ def _same_sign(s: np.ndarray) -> np.ndarray:
     return (s >= 0).all(axis=-1) | (s <= 0).all(axis=-1)
 
 
-def coplanar_segment_triangle(a, b, tri) -> np.ndarray:
-    """Closed segment [a, b] (N, 3) vs triangle tri (N, 3, 3) lying in the same plane.
+def projection_axis(tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For triangles (N, 3, 3): the coordinate axis along which each looks largest (its normal's
+    largest component), and that component (exact sign; 0 only for collinear corners).
+    Projected along it, the triangle's plane keeps its shape's orientation, so 2D orientations
+    there decide overlaps within the plane."""
+    n = np.stack([orient2(tri[:, 0], tri[:, 1], tri[:, 2], k) for k in range(3)], axis=1)
+    axis = np.argmax(np.abs(n), axis=1)
+    return axis, np.take_along_axis(n, axis[:, None], axis=1)[:, 0]
 
-    Projects on the coordinate plane most parallel to the triangle and looks for a separating axis
-    among the triangle's edge normals and the segment's normal.
+
+def _sign(x: np.ndarray) -> np.ndarray:
+    return np.sign(x).astype(np.int8)
+
+
+def coplanar_segments_meet(p, q, r, s, axis) -> np.ndarray:
+    """Closed segments [p, q] and [r, s] (N, 3) lying in one plane whose normal has a non-zero
+    ``axis`` component (N,) meet? Exact: orientation signs, and for collinear segments the
+    comparison of their boxes (on one line, segments meet iff their boxes do)."""
+    o1, o2 = _sign(orient2(p, q, r, axis)), _sign(orient2(p, q, s, axis))
+    o3, o4 = _sign(orient2(r, s, p, axis)), _sign(orient2(r, s, q, axis))
+    collinear = (o1 == 0) & (o2 == 0) & (o3 == 0) & (o4 == 0)
+    boxes = ((np.minimum(p, q) <= np.maximum(r, s)) & (np.minimum(r, s) <= np.maximum(p, q))).all(1)
+    return np.where(collinear, boxes, (o1 * o2 <= 0) & (o3 * o4 <= 0))
+
+
+def coplanar_segment_triangle(a, b, tri) -> np.ndarray:
+    """Closed segment [a, b] (N, 3) vs closed triangle tri (N, 3, 3) lying in the same plane.
+
+    Exact: an end of the segment lies in the triangle (its orientations against the three edges
+    agree with the triangle's own), or the segment meets one of its edges. Seen along the axis
+    where the triangle looks largest. A triangle with collinear corners (no plane) is reported as
+    met: the callers skip such faces (``intersect.degenerate_by_sign``), and a guard errs safe.
     """
-    n = cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    keep = _DROP[np.argmax(np.abs(n), axis=1)]  # (N, 2)
-    t2 = np.take_along_axis(tri, keep[:, None, :], axis=2)  # (N, 3, 2)
-    s2 = np.take_along_axis(np.stack([a, b], axis=1), keep[:, None, :], axis=2)  # (N, 2, 2)
-    edges = np.concatenate([t2[:, _NEXT] - t2, (s2[:, 1] - s2[:, 0])[:, None]], axis=1)
-    axes = np.stack([-edges[..., 1], edges[..., 0]], axis=-1)  # (N, 4, 2)
-    pt = np.einsum("nac,nkc->nak", axes, t2)
-    ps = np.einsum("nac,nkc->nak", axes, s2)
-    separated = (ps.max(-1) < pt.min(-1)) | (pt.max(-1) < ps.min(-1))
-    return ~separated.any(axis=1)
+    axis, normal = projection_axis(tri)
+    side = _sign(normal)
+    hit = side == 0
+    for p in (a, b):
+        o = np.stack([_sign(orient2(tri[:, k], tri[:, _NEXT[k]], p, axis)) for k in range(3)], 1)
+        hit |= (o * side[:, None] >= 0).all(axis=1)
+    for k in range(3):
+        rest = np.flatnonzero(~hit)
+        if len(rest) == 0:
+            break
+        hit[rest] = coplanar_segments_meet(a[rest], b[rest], tri[rest, k],
+                                           tri[rest, _NEXT[k]], axis[rest])
+    return hit
 
 
 def segment_triangle(a, b, tri) -> np.ndarray:
