@@ -440,7 +440,8 @@ class FoilSimulation(TopologyChanges):
                                            budget.fitted_note(self.params, self.memory)])),
             radius_of_effectiveness=self.radius_of_effectiveness * self.cloud.scale,
             params=self.resolved.in_cloud_units(self.params, self.cloud.scale),
-            snapped_point=st.snapped_point.copy(), unguarded=self.containment.lost.copy(),
+            snapped_point=self.cloud.to_input_rows(st.snapped_point),
+            unguarded=self.containment.lost[self.cloud.merged_into],
             collapses=self.collapses, edge_flips=self.flips)
 
 

@@ -21,7 +21,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .exact import orient, orient2
-from .tritri import plane_values, projection_axis, segment_triangle, triangles_intersect
+from .tritri import (plane_values, projection_axis, segment_triangle, separated,
+                     triangles_intersect)
 
 _CHUNK = 100_000  # pairs per exact test batch
 _BROAD_CAP = 4_000_000  # candidate pairs per broad-phase piece
@@ -96,8 +97,11 @@ def candidate_chunks(V: np.ndarray, F: np.ndarray, faces: np.ndarray | None = No
     pieces of about _BROAD_CAP pairs instead of exhausting memory.
     """
     lo, hi = face_boxes(V, F)
-    if faces is None:
-        faces = np.arange(len(F))
+    yield from box_pair_chunks(lo, hi, np.arange(len(F)) if faces is None else faces)
+
+
+def box_pair_chunks(lo: np.ndarray, hi: np.ndarray, faces: np.ndarray):
+    """``candidate_chunks`` for given (m, 3) closed boxes (a frame's, or swept over several)."""
     centre, hmax = (lo + hi) / 2, ((hi - lo) / 2).max(axis=1)
     bins = [faces[b] for b in _size_bins(hmax[faces])]
     trees = [cKDTree(centre[b]) for b in bins]
@@ -124,11 +128,6 @@ def candidate_pairs(V: np.ndarray, F: np.ndarray, faces: np.ndarray | None = Non
     """(k, 2) face pairs i < j whose axis-aligned boxes overlap (closed boxes)."""
     parts = list(candidate_chunks(V, F, faces))
     return np.concatenate(parts) if parts else np.zeros((0, 2), dtype=np.int64)
-
-
-def _one_side(tri: np.ndarray, pts: np.ndarray) -> np.ndarray:
-    d = plane_values(tri, pts)
-    return (d > 0).all(axis=1) | (d < 0).all(axis=1)
 
 
 def _corner_matches(Fi: np.ndarray, Fj: np.ndarray) -> np.ndarray:
@@ -158,9 +157,16 @@ def pairs_intersect(V: np.ndarray, F: np.ndarray, pairs: np.ndarray) -> np.ndarr
         # (closed: touching counts; that edge does not hold the corner). Most fans are locally
         # convex: an opposite edge strictly on one side of the other plane cannot meet it, which
         # settles most pairs before any Pluecker test.
+        # Pieces of one flat face (a coarse frame on the final topology) put the edge in the
+        # other's plane: there the float separation of the edge (a triangle with a repeated
+        # corner) from the other face settles most pairs without exact arithmetic.
         hit = np.zeros(len(sel), dtype=bool)
         for A, B in ((Ti, Tj), (Tj, Ti)):
-            k = np.flatnonzero(~hit & ~_one_side(B, A[:, 1:]))
+            d = plane_values(B, A[:, 1:])
+            k = np.flatnonzero(~hit & ~((d > 0).all(axis=1) | (d < 0).all(axis=1)))
+            flat = (d[k] == 0).any(axis=1)
+            flat[flat] = separated(B[k[flat]], A[k[flat]][:, [1, 2, 2]])
+            k = k[~flat]
             hit[k] = segment_triangle(A[k, 1], A[k, 2], B[k])
         out[sel] = hit
     sel = np.flatnonzero(shared == 2)

@@ -42,13 +42,19 @@ def _same_sign(s: np.ndarray) -> np.ndarray:
 
 
 def projection_axis(tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """For triangles (N, 3, 3): the coordinate axis along which each looks largest (its normal's
-    largest component), and that component (exact sign; 0 only for collinear corners).
-    Projected along it, the triangle's plane keeps its shape's orientation, so 2D orientations
-    there decide overlaps within the plane."""
-    n = np.stack([orient2(tri[:, 0], tri[:, 1], tri[:, 2], k) for k in range(3)], axis=1)
-    axis = np.argmax(np.abs(n), axis=1)
-    return axis, np.take_along_axis(n, axis[:, None], axis=1)[:, 0]
+    """For triangles (N, 3, 3): a coordinate axis along which each keeps its area (the float
+    normal's largest component, if not exactly 0), and that normal component (exact sign; 0 on
+    every axis only for collinear corners). Projected along it, the triangle's plane keeps its
+    shape's orientation, so 2D orientations there decide overlaps within the plane."""
+    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+    axis = np.argmax(np.abs(cross(b - a, c - a)), axis=1)
+    value = orient2(a, b, c, axis)
+    zero = np.flatnonzero(value == 0)
+    if len(zero):       # the largest float component is round-off: every axis, exactly
+        n = np.stack([orient2(a[zero], b[zero], c[zero], k) for k in range(3)], axis=1)
+        axis[zero] = np.argmax(np.abs(n), axis=1)
+        value[zero] = np.take_along_axis(n, axis[zero, None], axis=1)[:, 0]
+    return axis, value
 
 
 def _sign(x: np.ndarray) -> np.ndarray:
