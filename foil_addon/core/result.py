@@ -39,6 +39,11 @@ class WrapResult:
     """Fin edges collapsed while the foil contracted (``FoilParams.collapse_length``)."""
     edge_flips: int = 0
     """Shared edges traded for the other diagonal when the run ended (``FoilParams.edge_flips``)."""
+    valid_in_float32: bool | None = None
+    """The final foil, rounded to float32 as Blender holds it, is free of self-intersection by
+    the exact test (None: the run has not ended). When False, ``message`` says so.
+
+    Every recorded frame can be checked the same way with ``geometry.float32.check``."""
     unguarded: np.ndarray | None = None
     """(N,) bool over the cloud points: those the enclosure guard had to let go (normally none).
 

@@ -19,7 +19,7 @@ from .constraints import attraction, contact
 from .geometry.intersect import has_self_intersection
 from .geometry.mesh import Topology, edge_lengths, enclosed_volume, subdivide_midpoint, vertex_normals
 from .geometry.quality import triangle_min_angles
-from .geometry import parallel
+from .geometry import float32, parallel
 from .geometry.vectors import norms
 from .guards.containment import Containment
 from .guards.step_guard import guard_step
@@ -108,6 +108,7 @@ class FoilSimulation(TopologyChanges):
         self._stalled = False
         self._retreats = 0
         self._checkpoint: FoilState | None = None
+        self._float32: tuple[int, float32.Float32Check] | None = None   # (iteration, verdict)
         self._enter_level(faces)
         self._validate()
         self._record(force=True)
@@ -428,16 +429,26 @@ class FoilSimulation(TopologyChanges):
         return StepInfo(self.iteration, self.level_index, displacement, int(self.state.fixed.sum()),
                         len(self.state.x), topology_changed, self.done)
 
+    def float32_check(self) -> float32.Float32Check:
+        """The final foil as Blender holds it (float32), tested exactly; once per iteration. The
+        frames are left to ``float32.check``: at 20k points it takes minutes."""
+        if self._float32 is None or self._float32[0] != self.iteration:
+            self._float32 = (self.iteration, float32.check(self.positions, self.faces))
+        return self._float32[1]
+
     def result(self) -> WrapResult:
         """The foil now and every recorded frame expressed on the current topology."""
         st, rec = self.state, self.recorder
+        in_float32 = self.float32_check() if self.done else None
         return WrapResult(
             vertices=self.positions, faces=self.level.topo.faces.copy(),
             frames=rec.frames_on(st.stage, len(st.x)), fixed=st.fixed.copy(),
             stats={k: np.asarray(v) for k, v in rec.stats.items()},
             converged=self.converged, iterations=self.iteration,
             message=" ".join(filter(None, [self.message or "running",
+                                           in_float32.describe(0) if in_float32 else "",
                                            budget.fitted_note(self.params, self.memory)])),
+            valid_in_float32=None if in_float32 is None else in_float32.valid,
             radius_of_effectiveness=self.radius_of_effectiveness * self.cloud.scale,
             params=self.resolved.in_cloud_units(self.params, self.cloud.scale),
             snapped_point=self.cloud.to_input_rows(st.snapped_point),

@@ -113,8 +113,9 @@ def segment_triangle(a, b, tri) -> np.ndarray:
     return hit
 
 
-def separated(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
-    """(N,) bool: float arithmetic alone shows triangles P[i] and Q[i] (N, 3, 3) to be apart.
+def separated(P: np.ndarray, Q: np.ndarray, gap: float = 0.0) -> np.ndarray:
+    """(N,) bool: float arithmetic alone shows triangles P[i] and Q[i] (N, 3, 3) to be apart
+    (with ``gap``: farther apart than it, along one axis, so at least that far).
 
     An axis along which the two triangles' corners project to disjoint intervals separates
     them, whatever the axis' own round-off (it is some fixed vector): only the rounding of the
@@ -126,20 +127,23 @@ def separated(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
     eP, eQ = P[:, _NEXT] - P, Q[:, _NEXT] - Q
     normals = np.stack([cross(eP[:, 0], eP[:, 1]), cross(eQ[:, 0], eQ[:, 1])], axis=1)
     size = _largest(*np.abs(np.concatenate([P, Q], axis=1)).swapaxes(0, 1))          # (N, 3)
-    apart = _apart_along(normals, P, Q, size)
+    apart = _apart_along(normals, P, Q, size, gap)
     rest = np.flatnonzero(~apart)
     if len(rest):
         nP, nQ = normals[rest, :1], normals[rest, 1:]
         in_planes = np.concatenate([cross(nP, eP[rest]), cross(nQ, eQ[rest])], axis=1)
-        apart[rest] = _apart_along(in_planes, P[rest], Q[rest], size[rest])
+        apart[rest] = _apart_along(in_planes, P[rest], Q[rest], size[rest], gap)
     return apart
 
 
 def _apart_along(axes: np.ndarray, P: np.ndarray, Q: np.ndarray,
-                 size: np.ndarray) -> np.ndarray:
-    """(N,) whether one of ``axes`` (N, a, 3) parts P[i] from Q[i] by more than round-off;
-    ``size`` (N, 3): the largest magnitude of each coordinate over the six corners."""
+                 size: np.ndarray, gap: float = 0.0) -> np.ndarray:
+    """(N,) whether one of ``axes`` (N, a, 3) parts P[i] from Q[i] by more than round-off (and
+    ``gap`` times the axis' length); ``size`` (N, 3): the largest magnitude of each coordinate
+    over the six corners."""
     bound = _SEPARATION_ERROR * np.einsum("nak,nk->na", np.abs(axes), size) + _UNDERFLOW
+    if gap > 0:
+        bound += gap * np.sqrt(np.einsum("nak,nak->na", axes, axes))
     on_p = [np.einsum("nak,nk->na", axes, P[:, c]) for c in range(3)]              # 3 x (N, a)
     on_q = [np.einsum("nak,nk->na", axes, Q[:, c]) for c in range(3)]
     gap = np.maximum(np.minimum(np.minimum(*on_q[:2]), on_q[2]) - _largest(*on_p),

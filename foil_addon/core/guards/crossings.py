@@ -7,6 +7,11 @@ pressure for the rest of the level: rounder fillets and slower runs. So every st
 the faces where the foil comes close to itself (around vertices nearer than a mean edge that share
 no edge, found once per step), and the corners of faces that cross are put back to where they
 were, as the fold guard does. The periodic full test stays as the safety net.
+
+With a ``gap`` (``geometry.float32.clearance``: a few float32 steps at the cloud's magnitude) the
+guard also puts back faces that share no vertex and came nearer than it in this step: crossings
+that rounding to float32 would make stay out of the foil Blender holds. A pair already nearer
+is let be as long as it does not come closer (else it could never part again).
 """
 
 from __future__ import annotations
@@ -14,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..geometry import parallel
+from ..geometry.clearance import pair_gaps, triangle_distances
 from ..geometry.intersect import pairs_intersect
 from ..geometry.mesh import Topology
 
@@ -22,11 +28,11 @@ ROUNDS = 3
 
 
 def close_face_pairs(x: np.ndarray, topo: Topology, around: np.ndarray, radius: float,
-                     x_old: np.ndarray | None = None) -> np.ndarray:
+                     x_old: np.ndarray | None = None, gap: float = 0.0) -> np.ndarray:
     """(k, 2) pairs of faces, one around each vertex of a pair nearer than ``radius`` that shares
     no edge: the only places where a step can make sheets cross (deduplicated, boxes overlapping;
     with ``x_old`` the boxes swept from there to ``x``, which hold any mix of the two that
-    putting vertices back can make)."""
+    putting vertices back can make; with ``gap``, boxes that come that near count too)."""
     pairs = parallel.step_tree(x).query_pairs(radius, output_type="ndarray")
     if len(pairs) == 0:
         return np.zeros((0, 2), dtype=np.int64)
@@ -43,24 +49,25 @@ def close_face_pairs(x: np.ndarray, topo: Topology, around: np.ndarray, radius: 
     corners = [x[topo.faces[:, k]] for k in range(3)]
     if x_old is not None:
         corners += [x_old[topo.faces[:, k]] for k in range(3)]
-    lo, hi = np.minimum.reduce(corners), np.maximum.reduce(corners)
+    lo, hi = np.minimum.reduce(corners) - gap, np.maximum.reduce(corners) + gap
     overlap = ((lo[f] <= hi[g]) & (lo[g] <= hi[f])).all(axis=1)
     return np.stack([f[overlap], g[overlap]], axis=1)
 
 
 def crossing_guard(x_old: np.ndarray, x: np.ndarray, topo: Topology, around: np.ndarray,
                    radius: float, close: np.ndarray | None = None,
-                   moved: np.ndarray | None = None) -> np.ndarray:
-    """Put back (in place) the corners of close faces that cross after the step ``x_old -> x``;
+                   moved: np.ndarray | None = None, gap: float = 0.0) -> np.ndarray:
+    """Put back (in place) the corners of close faces that cross after the step ``x_old -> x``
+    (or come nearer than ``gap``, sharing no vertex);
     returns the (n,) reverted mask. ``close``: the close face pairs if already known for this
     step (put-backs only move vertices back along it, so they stay the candidates); ``moved``: if
     given, only faces with a corner in this (n,) mask can have come to cross since the last test."""
     reverted = np.zeros(len(x), dtype=bool)
     if close is None:
-        close = close_face_pairs(x, topo, around, radius, x_old)
+        close = close_face_pairs(x, topo, around, radius, x_old, gap)
     for _ in range(ROUNDS):
         pairs = close if moved is None else close[moved[topo.faces[close]].any(axis=(1, 2))]
-        crossing = pairs[pairs_intersect(x, topo.faces, pairs)] if len(pairs) else pairs
+        crossing = pairs[_violations(x_old, x, topo.faces, pairs, gap)] if len(pairs) else pairs
         if len(crossing) == 0:
             break
         corners = np.unique(topo.faces[crossing.ravel()])
@@ -68,3 +75,17 @@ def crossing_guard(x_old: np.ndarray, x: np.ndarray, topo: Topology, around: np.
         reverted[corners] = True
         moved = reverted.copy()
     return reverted
+
+
+def _violations(x_old, x, faces, pairs, gap) -> np.ndarray:
+    """(k,) the pairs that cross at ``x``, or share no vertex and came nearer than ``gap``."""
+    bad = pairs_intersect(x, faces, pairs)
+    if gap <= 0:
+        return bad
+    rest = np.flatnonzero(~bad)
+    now = pair_gaps(x, faces, pairs[rest], gap)
+    near = rest[now < gap]
+    if len(near):
+        f, g = faces[pairs[near, 0]], faces[pairs[near, 1]]
+        bad[near] = now[now < gap] < triangle_distances(x_old[f], x_old[g])
+    return bad

@@ -24,7 +24,7 @@ def guard_step(level, containment: Containment, x_old: np.ndarray, x: np.ndarray
     vertices put back. ``crowded`` (in place) gains the corners of facing sheets."""
     topo, edge_faces = level.topo, level.edge_faces
     around, radius = level.around, CLOSE_EDGES * mean_edge
-    close = close_face_pairs(x, topo, around, radius, x_old)   # once per step
+    close = close_face_pairs(x, topo, around, radius, x_old, level.clearance)   # once a step
     mark_crowded(x, topo.faces, close, crowded)
 
     def sheet_guards(moved):
@@ -32,7 +32,7 @@ def guard_step(level, containment: Containment, x_old: np.ndarray, x: np.ndarray
         ones whose faces can have come to cross."""
         folded = fold_guard(x_old, x, topo.faces, edge_faces)
         crossed = crossing_guard(x_old, x, topo, around, radius, close,
-                                 None if moved is None else moved | folded)
+                                 None if moved is None else moved | folded, level.clearance)
         return folded | crossed
 
     reverted = sheet_guards(None)

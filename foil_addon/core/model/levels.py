@@ -14,6 +14,7 @@ import scipy.sparse as sp
 
 from . import forces
 from .cloud import Cloud
+from ..geometry import float32
 from ..geometry.mesh import Topology, edge_face_pairs, edge_lengths, face_edge_index, vertex_faces
 from .obstacles import Obstacles, build_obstacles
 from ..params import FoilParams
@@ -64,6 +65,7 @@ class Resolved:
     smoothing_interval: int
     smoothing_passes: int
     epsilon: float
+    clearance: float = 0.0      # the gap sheets keep apart: float32-safe (``geometry.float32``)
 
     def in_cloud_units(self, params: FoilParams, scale: float) -> FoilParams:
         return replace(params, snapping_tolerance=self.snapping_tolerance * scale,
@@ -86,6 +88,9 @@ def resolve_params(p: FoilParams, cloud: Cloud) -> Resolved:
         smoothing=p.smoothing, smoothing_interval=p.smoothing_interval,
         smoothing_passes=p.smoothing_passes,
         epsilon=p.epsilon / s if p.epsilon else 2e-4,
+        # Everything the foil reaches lies within a diagonal of the centre: that bounds the
+        # magnitude of its coordinates in the cloud's units, where Blender rounds them.
+        clearance=float32.clearance(float(np.abs(cloud.centre).max()) + s, s),
     )
 
 
@@ -131,6 +136,7 @@ class Level:
     edge_faces: np.ndarray | None = None  # (e, 2) the faces on each edge, for the fold guard
     stiffness_matrix: sp.csr_matrix | None = None
     cfl: float = np.inf                 # 2 / omega_max at the start of the level
+    clearance: float = 0.0              # sheets sharing no vertex stay this far apart
 
     def time_step_problem(self, r: "Resolved") -> str:
         """Why the user's ``time_step`` (or damping) cannot be stable here, or ''."""
@@ -196,7 +202,7 @@ class Level:
             damping = critical if r.integrator != "euler" else min(critical, r.mass / dt)
         level = cls(topo=topo, obstacles=obstacles, foil_spacing=mean_edge,
                     pressure=r.pressure / (PRESSURE_LENGTH * max(cloud.spacing, mean_edge)), dt=dt,
-                    damping=damping, cfl=cfl)
+                    damping=damping, cfl=cfl, clearance=r.clearance)
         level.set_topology(topo)
         return level
 

@@ -1,0 +1,59 @@
+"""How close two faces that share no vertex come: a float lower bound by separating axes, then
+their distance where the bound does not settle it. What the crossing guard reads to keep sheets of
+foil a float32-safe gap apart (``float32.clearance``; tests/core/test_float32.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .distance import point_triangle_sq
+from .tritri import separated
+
+_NEXT = [1, 2, 0]
+
+
+def _dot(u, v):
+    return np.einsum("nk,nk->n", u, v)
+
+
+def segment_distances_sq(p1, q1, p2, q2) -> np.ndarray:
+    """Squared distances between segments [p1, q1] and [p2, q2] (N, 3), batched (Ericson,
+    Real-Time Collision Detection 5.1.9)."""
+    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
+    a, e, f = _dot(d1, d1), _dot(d2, d2), _dot(d2, r)
+    c, b = _dot(d1, r), _dot(d1, d2)
+    a, e = np.maximum(a, 1e-300), np.maximum(e, 1e-300)
+    denom = a * e - b * b
+    s = np.where(denom > 0, np.clip((b * f - c * e) / np.maximum(denom, 1e-300), 0.0, 1.0), 0.0)
+    t = (b * s + f) / e
+    s = np.where(t < 0, np.clip(-c / a, 0.0, 1.0), np.where(t > 1, np.clip((b - c) / a, 0.0, 1.0), s))
+    t = np.clip(t, 0.0, 1.0)
+    gap = p1 + d1 * s[:, None] - p2 - d2 * t[:, None]
+    return _dot(gap, gap)
+
+
+def triangle_distances(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    """Distances between triangles P[i] and Q[i] (N, 3, 3) that do not intersect: the least of
+    each corner to the other triangle and of each edge to each edge (float)."""
+    best = np.full(len(P), np.inf)
+    for A, B in ((P, Q), (Q, P)):
+        for k in range(3):
+            np.minimum(best, point_triangle_sq(A[:, k], B[:, 0], B[:, 1], B[:, 2]), out=best)
+    for i in range(3):
+        for j in range(3):
+            np.minimum(best, segment_distances_sq(P[:, i], P[:, _NEXT[i]], Q[:, j],
+                                                  Q[:, _NEXT[j]]), out=best)
+    return np.sqrt(best)
+
+
+def pair_gaps(V: np.ndarray, F: np.ndarray, pairs: np.ndarray, gap: float) -> np.ndarray:
+    """(k,) for face pairs that share no vertex, their distance where it may be below ``gap``
+    (inf where separating axes show it is not, and for pairs that share a vertex)."""
+    out = np.full(len(pairs), np.inf)
+    Fi, Fj = F[pairs[:, 0]], F[pairs[:, 1]]
+    apart = ~(Fi[:, :, None] == Fj[:, None, :]).any(axis=(1, 2))
+    k = np.flatnonzero(apart)
+    k = k[~separated(V[Fi[k]], V[Fj[k]], gap)]
+    if len(k):
+        out[k] = triangle_distances(V[Fi[k]], V[Fj[k]])
+    return out
