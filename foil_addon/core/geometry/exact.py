@@ -67,7 +67,7 @@ def orient(a, b, c, d) -> np.ndarray:
     value = _triple(u, v, w)
     unsure = np.abs(value) <= _ERROR_FACTOR * _permanent(u, v, w) + _UNDERFLOW
     if unsure.any():
-        value = value.copy()
+        value = np.array(value, dtype=np.float64)
         value[unsure] = _exact_signs(a[unsure], b[unsure], c[unsure], d[unsure])
     return value
 
@@ -100,6 +100,6 @@ def orient2(a, b, c, axis) -> np.ndarray:
     value = left - right
     unsure = np.abs(value) <= _ERROR_FACTOR_2D * (np.abs(left) + np.abs(right)) + _UNDERFLOW
     if unsure.any():
-        value = value.copy()
+        value = np.array(value, dtype=np.float64)
         value[unsure] = _exact_cross_signs(a[unsure], b[unsure], c[unsure], i[unsure], j[unsure])
     return value
