@@ -113,3 +113,12 @@ def test_a_small_wrap_is_valid_in_float32_frames_included():
     result = wrap(clouds.paper_box().points, FoilParams(target_vertices=642))
     assert result.valid_in_float32 is True, result.message
     assert float32.check(result.vertices, result.faces, result.frames).valid
+
+
+def test_a_result_failing_in_float32_is_never_reported_valid(monkeypatch):
+    failing = float32.Float32Check(np.array([3, 4]), np.zeros(0, dtype=np.int64))
+    monkeypatch.setattr(float32, "check", lambda *args, **kwargs: failing)
+    result = wrap(clouds.paper_box().points,
+                  FoilParams(resolution=42, subdivisions=0, max_iterations=30))
+    assert result.valid_in_float32 is False
+    assert "Not valid as Blender holds it (float32): 2 faces" in result.message
