@@ -16,6 +16,7 @@ from foil_addon.core.geometry import float32
 from foil_addon.core.geometry.quality import enclosure
 from foil_addon.core.simulation import ENCLOSURE_ALLOWANCE
 from foil_testkit import clouds
+from tests.core.test_exact_intersect import _rational_apart
 
 CASES = [("sphere", 0.005), ("torus", 0.005), ("stanford-bunny", 0.005), ("fandisk", 0.005),
          ("stanford-bunny", 0.0)]
@@ -40,14 +41,25 @@ def benchmark_cloud(name: str, noise: float, n: int = 2000, seed: int = 0) -> np
 
 
 def overlapping(co: np.ndarray, faces: np.ndarray) -> list:
-    """Blender's own self-overlap of the triangles. It skips pairs sharing an edge and reports a
-    pair sharing a vertex when its float32 intersection segment is longer than sqrt(epsilon):
-    pieces of one flat face (a coarse frame on the final topology) get segments of round-off,
-    up to 1e-6 of the box here, so epsilon is (1e-5 of the diagonal) squared (the 3D-Print
-    Toolbox uses 1e-5 itself). Pairs sharing no vertex are judged with no tolerance."""
+    """Blender's own self-overlap of the triangles, less its round-off. It skips pairs sharing an
+    edge and reports a pair sharing a vertex when its float32 intersection segment is longer than
+    sqrt(epsilon): pieces of one flat face (a coarse frame on the final topology) get segments of
+    round-off, up to 1e-6 of the box, so epsilon is (1e-5 of the diagonal) squared (the 3D-Print
+    Toolbox uses 1e-5 itself). Nearly coplanar pairs sharing a vertex can still come out (seen
+    on the 20k clouds); such a pair is kept only unless rational arithmetic shows that neither
+    edge opposite the shared vertex meets the other face (then they meet only there). Pairs
+    sharing no vertex are kept as Blender reports them."""
     epsilon = (1e-5 * float(np.linalg.norm(np.ptp(co, axis=0)))) ** 2
     tree = BVHTree.FromPolygons(co.tolist(), faces.tolist(), all_triangles=True, epsilon=epsilon)
-    return tree.overlap(tree)
+    kept = []
+    for a, b in tree.overlap(tree):
+        shared = set(faces[a].tolist()) & set(faces[b].tolist())
+        if len(shared) != 1 or not all(
+                _rational_apart(co[[u, w, w]], co[g])
+                for f, g in ((faces[a], faces[b]), (faces[b], faces[a]))
+                for u, w in [[v for v in f.tolist() if v not in shared]]):
+            kept.append((a, b))
+    return kept
 
 
 def shape_key_positions(mesh) -> list[np.ndarray]:
@@ -80,3 +92,12 @@ def test_foil_object_has_no_overlap_in_blender(empty_file, name, noise):
     diagonal = float(np.linalg.norm(np.ptp(points, axis=0)))
     inside = enclosure(co.astype(np.float64), faces, points, (ENCLOSURE_ALLOWANCE + 1e-6) * diagonal)
     assert inside.all(), f"{int((~inside).sum())} points outside the float32 foil"
+
+
+def test_the_checker_sees_the_noisy_bunny_crossing():
+    """The shared case (issue 40): a patch of the foil that crossed itself by 3e-9, as float32."""
+    from pathlib import Path
+    data = np.load(Path(__file__).parents[1] / "core" / "data" / "noisy_bunny_crossing_patch.npz")
+    pairs = overlapping(data["vertices"].astype(np.float32), data["faces"])
+    found = np.unique(data["face_ids"][np.array(pairs).ravel()])
+    assert found.tolist() == sorted(data["crossing_faces"].tolist())
