@@ -46,14 +46,24 @@ def triangle_distances(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
     return np.sqrt(best)
 
 
+def clear_by(V: np.ndarray, F: np.ndarray, pairs: np.ndarray,
+             gap: float) -> tuple[np.ndarray, np.ndarray]:
+    """(k,) masks for face pairs: they share no vertex; and, of those, separating axes show them
+    farther apart than ``gap`` (so neither crossing nor nearer than it)."""
+    Fi, Fj = F[pairs[:, 0]], F[pairs[:, 1]]
+    apart = ~(Fi[:, :, None] == Fj[:, None, :]).any(axis=(1, 2))
+    clear = np.zeros(len(pairs), dtype=bool)
+    k = np.flatnonzero(apart)
+    clear[k] = separated(V[Fi[k]], V[Fj[k]], gap)
+    return apart, clear
+
+
 def pair_gaps(V: np.ndarray, F: np.ndarray, pairs: np.ndarray, gap: float) -> np.ndarray:
     """(k,) for face pairs that share no vertex, their distance where it may be below ``gap``
     (inf where separating axes show it is not, and for pairs that share a vertex)."""
     out = np.full(len(pairs), np.inf)
-    Fi, Fj = F[pairs[:, 0]], F[pairs[:, 1]]
-    apart = ~(Fi[:, :, None] == Fj[:, None, :]).any(axis=(1, 2))
-    k = np.flatnonzero(apart)
-    k = k[~separated(V[Fi[k]], V[Fj[k]], gap)]
+    apart, clear = clear_by(V, F, pairs, gap)
+    k = np.flatnonzero(apart & ~clear)
     if len(k):
-        out[k] = triangle_distances(V[Fi[k]], V[Fj[k]])
+        out[k] = triangle_distances(V[F[pairs[k, 0]]], V[F[pairs[k, 1]]])
     return out

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..geometry import parallel
-from ..geometry.clearance import pair_gaps, triangle_distances
+from ..geometry.clearance import clear_by, triangle_distances
 from ..geometry.intersect import pairs_intersect
 from ..geometry.mesh import Topology
 
@@ -78,14 +78,17 @@ def crossing_guard(x_old: np.ndarray, x: np.ndarray, topo: Topology, around: np.
 
 
 def _violations(x_old, x, faces, pairs, gap) -> np.ndarray:
-    """(k,) the pairs that cross at ``x``, or share no vertex and came nearer than ``gap``."""
-    bad = pairs_intersect(x, faces, pairs)
+    """(k,) the pairs that cross at ``x``, or share no vertex and came nearer than ``gap``. Pairs
+    that separating axes show farther apart than the gap skip the exact test."""
     if gap <= 0:
-        return bad
-    rest = np.flatnonzero(~bad)
-    now = pair_gaps(x, faces, pairs[rest], gap)
-    near = rest[now < gap]
+        return pairs_intersect(x, faces, pairs)
+    apart, clear = clear_by(x, faces, pairs, gap)
+    bad = np.zeros(len(pairs), dtype=bool)
+    rest = np.flatnonzero(~clear)
+    bad[rest] = pairs_intersect(x, faces, pairs[rest])
+    near = rest[apart[rest] & ~bad[rest]]
     if len(near):
         f, g = faces[pairs[near, 0]], faces[pairs[near, 1]]
-        bad[near] = now[now < gap] < triangle_distances(x_old[f], x_old[g])
+        now = triangle_distances(x[f], x[g])
+        bad[near] = (now < gap) & (now < triangle_distances(x_old[f], x_old[g]))
     return bad
