@@ -452,7 +452,7 @@ class FoilSimulation(TopologyChanges):
             radius_of_effectiveness=self.radius_of_effectiveness * self.cloud.scale,
             params=self.resolved.in_cloud_units(self.params, self.cloud.scale),
             snapped_point=self.cloud.to_input_rows(st.snapped_point),
-            unguarded=self.containment.lost[self.cloud.merged_into],
+            unguarded=self.cloud.over_input_rows(self.containment.lost),
             collapses=self.collapses, edge_flips=self.flips)
 
 

@@ -52,8 +52,9 @@ class Cloud:
     tree: cKDTree
     spacing: float          # mean nearest-neighbour distance (unit frame), after the merge
     local_spacing: np.ndarray  # (N,) distance to the 3rd neighbour: how sparse it is here
-    source: np.ndarray      # (N,) the input row each point was taken from
-    merged_into: np.ndarray  # (input rows,) the point each input row was merged into
+    source: np.ndarray | None = None       # (N,) the input row each point was taken from,
+    merged_into: np.ndarray | None = None  # (rows,) the point each input row joined (None: none
+                                           # merged, the identity, kept off the memory budget)
 
     @classmethod
     def from_points(cls, points: np.ndarray) -> "Cloud":
@@ -66,18 +67,27 @@ class Cloud:
             raise ValueError(f"points has only {len(source)} distinct point(s) (points closer than "
                              f"{MERGE_DISTANCE:g} of the bounding-box diagonal count as one); a "
                              f"closed foil needs at least {MIN_DISTINCT_POINTS}.")
-        unit = unit[source]
+        if len(source) == len(unit):
+            source = merged_into = None
+        else:
+            unit = unit[source]
         _refuse_a_line(unit)
         tree = cKDTree(unit)
         k = min(len(unit), 4)
         dist, _ = tree.query(unit, k=k)         # column 0 is the point itself
-        return cls(unit, centre, scale, tree, float(dist[:, 1].mean()), dist[:, k - 1],
+        return cls(unit, centre, scale, tree, float(dist[:, 1].mean()), dist[:, k - 1].copy(),
                    source, merged_into)
 
     def to_input_rows(self, index: np.ndarray) -> np.ndarray:
         """Point indices (-1: none) as rows of the input array."""
         index = np.asarray(index)
+        if self.source is None:
+            return index.copy()
         return np.where(index >= 0, self.source[np.maximum(index, 0)], -1)
+
+    def over_input_rows(self, per_point: np.ndarray) -> np.ndarray:
+        """A per-point array as one per input row (merged rows share their point's value)."""
+        return per_point.copy() if self.merged_into is None else per_point[self.merged_into]
 
     def to_unit(self, x: np.ndarray) -> np.ndarray:
         return (x - self.centre) / self.scale
