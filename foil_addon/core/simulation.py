@@ -17,9 +17,8 @@ import numpy as np
 from . import budget
 from .constraints import attraction, contact
 from .geometry.intersect import has_self_intersection
-from .geometry.mesh import Topology, edge_lengths, enclosed_volume, subdivide_midpoint, vertex_normals
-from .geometry.quality import triangle_min_angles
 from .geometry import float32, parallel
+from .geometry.mesh import Topology, edge_lengths, subdivide_midpoint, vertex_normals
 from .geometry.vectors import norms
 from .guards.containment import Containment
 from .guards.step_guard import guard_step
@@ -30,6 +29,7 @@ from .model.sphere import initial_foil
 from .params import FoilParams
 from .recorder import Recorder
 from .result import WrapResult
+from .reporting import Reporting
 from .state import FoilState
 from .topology_changes import TopologyChanges
 
@@ -78,7 +78,7 @@ class _Step(NamedTuple):
     settling: float          # 1, or the settle's decaying factor
 
 
-class FoilSimulation(TopologyChanges):
+class FoilSimulation(TopologyChanges, Reporting):
     """A foil contracting around ``points``; advance it with ``step()`` or iterate ``steps()``."""
 
     def __init__(self, points, params: FoilParams | None = None, *, shape_keys: bool = False):
@@ -300,6 +300,10 @@ class FoilSimulation(TopologyChanges):
             return self._remesh(mean_edge)   # a state just validated, not settling
         return False
 
+    def _info(self, displacement: float, topology_changed: bool) -> StepInfo:
+        return StepInfo(self.iteration, self.level_index, displacement, int(self.state.fixed.sum()),
+                        len(self.state.x), topology_changed, self.done)
+
     # -- validity, checkpoints and retreats ------------------------------------------------------
     def _validate(self) -> bool:
         """Exact self-intersection test; a valid state becomes the checkpoint to fall back to."""
@@ -400,60 +404,6 @@ class FoilSimulation(TopologyChanges):
         return forces.radius_of_effectiveness(self.level.foil_spacing,
                                               self.resolved.distance_factor_strength,
                                               self.resolved.snapping_tolerance)
-
-    # -- recording ------------------------------------------------------------------------------
-    def _record(self, force: bool = False) -> None:
-        st, lvl, rec = self.state, self.level, self.recorder
-        if not rec.due(st.iteration, st.stage, force):
-            return
-        lengths = edge_lengths(st.x, lvl.topo.edges)
-        nearest = np.full(len(st.x), np.inf)
-        np.minimum.at(nearest, lvl.topo.edges[:, 0], lengths)
-        np.minimum.at(nearest, lvl.topo.edges[:, 1], lengths)
-        rest = forces.rest_lengths(lengths, self.resolved.rest_length_ratio,
-                                   self.resolved.tension_only)
-        # The paper's energy (springs and uniform pressure work); the attraction has no potential.
-        energy = (forces.spring_energy(st.x, lvl.topo, rest, self._edge_stiffness(rest),
-                                       self.resolved.tension_only)
-                  + lvl.pressure * enclosed_volume(st.x, lvl.topo.faces))
-        scale = self.cloud.scale
-        rec.add(st.stage, self.positions, {
-            "iteration": st.iteration, "level": self.level_index,
-            "max_displacement": min(self._last_displacement, 1e300) * scale,
-            "mean_nn_distance": float(nearest.mean()) * scale,
-            "fixed_count": int(st.fixed.sum()),
-            "min_angle": float(triangle_min_angles(st.x, lvl.topo.faces).min()),
-            "energy": energy})
-
-    def _info(self, displacement: float, topology_changed: bool) -> StepInfo:
-        return StepInfo(self.iteration, self.level_index, displacement, int(self.state.fixed.sum()),
-                        len(self.state.x), topology_changed, self.done)
-
-    def float32_check(self) -> float32.Float32Check:
-        """The final foil as Blender holds it (float32), tested exactly; once per iteration. The
-        frames are left to ``float32.check``: at 20k points it takes minutes."""
-        if self._float32 is None or self._float32[0] != self.iteration:
-            self._float32 = (self.iteration, float32.check(self.positions, self.faces))
-        return self._float32[1]
-
-    def result(self) -> WrapResult:
-        """The foil now and every recorded frame expressed on the current topology."""
-        st, rec = self.state, self.recorder
-        in_float32 = self.float32_check() if self.done else None
-        return WrapResult(
-            vertices=self.positions, faces=self.level.topo.faces.copy(),
-            frames=rec.frames_on(st.stage, len(st.x)), fixed=st.fixed.copy(),
-            stats={k: np.asarray(v) for k, v in rec.stats.items()},
-            converged=self.converged, iterations=self.iteration,
-            message=" ".join(filter(None, [self.message or "running",
-                                           in_float32.describe(0) if in_float32 else "",
-                                           budget.fitted_note(self.params, self.memory)])),
-            valid_in_float32=None if in_float32 is None else in_float32.valid,
-            radius_of_effectiveness=self.radius_of_effectiveness * self.cloud.scale,
-            params=self.resolved.in_cloud_units(self.params, self.cloud.scale),
-            snapped_point=self.cloud.to_input_rows(st.snapped_point),
-            unguarded=self.cloud.over_input_rows(self.containment.lost),
-            collapses=self.collapses, edge_flips=self.flips)
 
 
 def wrap(points, params: FoilParams | None = None, callback=None) -> WrapResult:

@@ -124,12 +124,6 @@ def box_pair_chunks(lo: np.ndarray, hi: np.ndarray, faces: np.ndarray):
                 yield _overlapping(np.stack([i, j], axis=1), lo, hi)
 
 
-def candidate_pairs(V: np.ndarray, F: np.ndarray, faces: np.ndarray | None = None) -> np.ndarray:
-    """(k, 2) face pairs i < j whose axis-aligned boxes overlap (closed boxes)."""
-    parts = list(candidate_chunks(V, F, faces))
-    return np.concatenate(parts) if parts else np.zeros((0, 2), dtype=np.int64)
-
-
 def _corner_matches(Fi: np.ndarray, Fj: np.ndarray) -> np.ndarray:
     """(k, 3, 3) bool: corner a of face i is corner b of face j, for each pair of rows."""
     return Fi[:, :, None] == Fj[:, None, :]
