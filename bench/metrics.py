@@ -155,16 +155,11 @@ def closed_parts(F) -> dict:
 
     ``edge_topology`` gives a genus only when the whole mesh is closed; a volume mesh with one open
     sliver still has its closed shells counted here."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
     if not len(F):
         return {"closed_components": 0, "closed_genus": 0}
     edges, edge_of, counts = core_function("unique_edges")(F)
-    n = int(F.max()) + 1
-    graph = coo_matrix((np.ones(len(edges), np.int8), (edges[:, 0], edges[:, 1])), shape=(n, n))
-    _, label = connected_components(graph, directed=False)
+    label = vertex_pieces(F, edges)
     face_comp = label[F[:, 0]]
     n_comp = int(label.max()) + 1
     faces = np.bincount(face_comp, minlength=n_comp)
@@ -177,6 +172,20 @@ def closed_parts(F) -> dict:
     euler = verts - n_edges + faces
     genus = (2 - euler[closed]) // 2
     return {"closed_components": int(np.count_nonzero(closed)), "closed_genus": int(genus.sum())}
+
+
+def vertex_pieces(F, edges=None) -> np.ndarray:
+    """The connected piece of every vertex index of ``F`` (0 .. pieces - 1; an unused index is a
+    piece of its own): what closed_parts counts and bench/side_by_side.py colours."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
+    if edges is None:
+        edges = core_function("unique_edges")(F)[0]
+    n = int(F.max()) + 1 if len(F) else 0
+    graph = coo_matrix((np.ones(len(edges), np.int8), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    return connected_components(graph, directed=False)[1]
 
 
 def _chamfer_hausdorff_values(res):
