@@ -184,8 +184,7 @@ def compose(case: str, runs: Path, out: Path, resolution: int = 480, cut: bool =
         shots = render_all(meshes, Path(tmp), resolution, cut=cut)
         images = ([(png, captions[m]) for png, m, is_cut in shots if not is_cut]
                   + [(png, f"{labels[m]}, cut open") for png, m, is_cut in shots if is_cut])
-        title = (f"{case}, one camera and light; below, cut through the middle. Grey: the largest "
-                 "piece, amber: the second, red: the others")
+        title = f"{case}; below: cut through the middle; pieces by size: grey, amber, red"
         if write_contact_sheet(images, out, title) is None:
             raise SystemExit("side_by_side: matplotlib is missing: run with the project's .venv")
     return out
