@@ -9,7 +9,8 @@ through the middle, which shows the volume mesh's inner shell, its tunnels and b
     .venv/bin/python bench/side_by_side.py --runs OUT/runs --case bunny-2000-clean --out /tmp/s.png
 
 It needs the ``bpy`` module (the project's .venv has it). Colours tell the pieces apart: the
-largest grey, the second amber, every other one red.
+largest grey, the second amber, every other one red (the title says so when they are big enough
+to see: the 20k bunny's 14 small pieces are single voxels' bubbles).
 """
 
 from __future__ import annotations
@@ -37,6 +38,9 @@ METHODS = (("foil", "Foil"),
            ("shrinkwrap", "Shrinkwrap (Nearest Vertex)"))
 VIEW = (-120.0, 15.0)  # azimuth, elevation in degrees (Blender's z up): the bunny's face and flank
 Y_UP_TO_Z_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])  # the models are y up
+MIN_VISIBLE = 0.01     # share of faces in a mesh's smaller pieces before the title names colours
+CUT_TURN = 45.0        # degrees the cut plane turns (about z) from facing the camera: the ears
+                       # stay, and one sees the inside at an angle (the volume's perforated wall)
 PIECE_RGBA = ((0.62, 0.70, 0.80, 1.0), (0.95, 0.65, 0.20, 1.0), (0.85, 0.10, 0.10, 1.0))
 
 
@@ -93,10 +97,13 @@ def piece_rank(F: np.ndarray) -> np.ndarray:
     return np.minimum(rank[face_piece], len(PIECE_RGBA) - 1)
 
 
-def behind_cut(V: np.ndarray, F: np.ndarray, centre, towards_camera) -> np.ndarray:
-    """Per face: whether its centroid lies behind the plane through ``centre`` facing the camera
-    (the faces a cut through the middle keeps)."""
-    return (V[F].mean(axis=1) - centre) @ np.asarray(towards_camera, np.float64) <= 0.0
+def behind_cut(V: np.ndarray, F: np.ndarray, centre, towards_camera, turn=CUT_TURN) -> np.ndarray:
+    """Per face: whether its centroid lies behind the plane through ``centre`` whose normal is
+    ``towards_camera`` turned by ``turn`` degrees about z: what a cut through the middle keeps."""
+    a = np.radians(turn)
+    normal = np.array([[np.cos(a), -np.sin(a), 0.0], [np.sin(a), np.cos(a), 0.0], [0.0, 0.0, 1.0]]
+                      ) @ np.asarray(towards_camera, np.float64)
+    return (V[F].mean(axis=1) - centre) @ normal <= 0.0
 
 
 def _mesh_object(bpy, name: str, V, F, rank, materials):
@@ -184,7 +191,9 @@ def compose(case: str, runs: Path, out: Path, resolution: int = 480, cut: bool =
         shots = render_all(meshes, Path(tmp), resolution, cut=cut)
         images = ([(png, captions[m]) for png, m, is_cut in shots if not is_cut]
                   + [(png, f"{labels[m]}, cut open") for png, m, is_cut in shots if is_cut])
-        title = f"{case}; below: cut through the middle; pieces by size: grey, amber, red"
+        title = f"{case}; below: cut through the middle"
+        if any(np.mean(piece_rank(F) > 0) >= MIN_VISIBLE for _, F in meshes.values()):
+            title += "; pieces by size: grey, amber, red"
         if write_contact_sheet(images, out, title) is None:
             raise SystemExit("side_by_side: matplotlib is missing: run with the project's .venv")
     return out
