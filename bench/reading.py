@@ -25,7 +25,7 @@ def _span(values, fmt=lambda v: f"{v:,}") -> str:
 def _coverage(results) -> str:
     rows = results["rows"]
     count = {s: sum(r.get("status") == s for r in rows) for s in ("ok", "failed", "not run")}
-    return (f"This run ({results.get('mode')}, commit {results['machine'].get('commit', '?')}) "
+    return (f"This run ({results.get('mode')}) "
             f"finished {count['ok']} of {len(rows)} runs ({count['failed']} failed, "
             f"{count['not run']} not run) in {results.get('total_s', 0):.0f} s, "
             f"{results.get('methods_s', 0):.0f} s of them timed.")

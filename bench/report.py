@@ -62,9 +62,9 @@ def scaling_intro(results) -> str:
     text = (f"The foil on the {first.get('cloud', '?')} cloud ({_num(first.get('n'))} points) with "
             "`FoilParams(target_vertices=...)`; time and memory only.")
     if separate is not None:
-        text += (f" This run did not include the series: the figures are from a separate run at "
-                 f"commit {separate.get('machine', {}).get('commit', '?')} (`{SCALING_COMMAND}`, "
-                 f"{separate.get('total_s', 0):.0f} s).")
+        text += (f" This run did not include the series: the figures are from a separate, earlier "
+                 f"run (`{SCALING_COMMAND}`, {separate.get('total_s', 0):.0f} s; its core may be "
+                 f"older than this run's: rerun it to compare).")
     return text
 
 
@@ -121,7 +121,7 @@ def machine_block(results) -> str:
         f"- Workers: Python {v.get('python', '?')} ({m.get('worker_python')}); {pk}",
         *([f"- Blender's tools: Python {b.get('python', '?')} ({m.get('project_python')}); "
            f"bpy {b.get('bpy', '?')}"] if (b := m.get("project_versions")) else []),
-        f"- Orchestrator: Python {m.get('python')}; repository commit {m.get('commit')}; "
+        f"- Orchestrator: Python {m.get('python')}; "
         f"{(results.get('settings') or {}).get('threads', 1)} thread(s) per method "
         "(OMP/OpenBLAS/MKL_NUM_THREADS and PyMeshLab's own setting)",
         f"- Command: `{results.get('command')}`; {results.get('total_s', 0):.0f} s in all, of which "

@@ -172,7 +172,7 @@ def summary_table(results) -> str:
         mine = [r for r in rows if r["method"] == method and r.get("status") != "not run"]
         if not mine:
             why = {r.get("reason") for r in rows if r["method"] == method}
-            lines.append(f"| {_label(method)} | not run: " + "; ".join(sorted(map(str, why)))[:200]
+            lines.append(f"| {_label(method)} | not run: " + "; ".join(sorted(map(str, why))).split(":")[-1].split(";")[0].strip()[:60]
                          + " |" + " |" * (len(head) - 2))
             continue
         ok = _ok_rows(mine)
