@@ -197,11 +197,11 @@ def batch_section(path: str = BATCH_RESULTS) -> str:
         return "Not measured: run `.venv/bin/python bench/batch_speedup.py`."
     with open(path) as fh:
         batch = json.load(fh)
-    wall = batch.get("median_wall_s") or {}
+    wall = {k: f"{v:.1f}" for k, v in (batch.get("median_wall_s") or {}).items()}
     return (f"`python -m foil_addon.core batch` over the {len(batch.get('clouds') or {})} clouds of "
             f"the 2k tier, the whole command timed (cluster start included), median of the runs: "
             f"1 worker {wall.get('1', '-')} s, 2 workers {wall.get('2', '-')} s, "
-            f"**{batch.get('speedup_2_over_1', '-')}x** on {batch.get('cpu_count', '?')} cores "
+            f"**{batch.get('speedup_2_over_1', 0):.2f}x** on {batch.get('cpu_count', '?')} cores "
             f"(`{batch.get('command', 'bench/batch_speedup.py')}`). The speedup is bounded by the "
             "slowest cloud and the cluster's start.")
 
