@@ -136,6 +136,8 @@ def test_report_shows_the_separate_scaling_series_when_the_run_skipped_it(tmp_pa
     table = report.scaling_table(skipped)
     assert "not in the default run" not in table and "| 40,000 | 40,000 | ok | 160" in table
     assert "time **0.5**" in table                              # 2x the time for 4x the vertices
-    assert "abc1234" in report.scaling_intro(skipped)
+    intro = report.scaling_intro(skipped)
+    assert "separate, earlier run" in intro and "400 s" in intro
+    assert "abc1234" not in intro, "docs name no commit: git log keeps what was"
     own = {"scaling": separate["scaling"][:1]}                  # a run's own series comes first
     assert "abc1234" not in report.scaling_intro(own)
