@@ -114,3 +114,13 @@ def dented_box(half_width: float = 1.0, dent: float = 0.85):
         else:
             faces += [[apex_index, ring[q], ring[(q + 1) % 4]] for q in range(4)]
     return _outward(V, np.array(faces, dtype=np.int64))
+
+
+def together(*meshes):
+    """Several (V, F) meshes as one, the faces renumbered: a mesh of several pieces."""
+    Vs, Fs, offset = [], [], 0
+    for V, F in meshes:
+        Vs.append(V)
+        Fs.append(np.asarray(F) + offset)
+        offset += len(V)
+    return np.concatenate(Vs), np.concatenate(Fs)

@@ -14,23 +14,14 @@ if BENCH not in sys.path:
 
 import metrics  # noqa: E402
 
-from foil_testkit.testshapes import icosphere, torus_mesh  # noqa: E402
-
-
-def _together(*meshes):
-    Vs, Fs, offset = [], [], 0
-    for V, F in meshes:
-        Vs.append(V)
-        Fs.append(np.asarray(F) + offset)
-        offset += len(V)
-    return np.concatenate(Vs), np.concatenate(Fs)
+from foil_testkit.testshapes import icosphere, together, torus_mesh  # noqa: E402
 
 
 def test_closed_parts_count_shells_and_handles_beside_an_open_piece():
     sphere = icosphere(2)
     torus = torus_mesh(n_major=24, n_minor=12)
     open_triangle = (np.eye(3) + 5.0, np.array([[0, 1, 2]]))
-    V, F = _together(sphere, torus, torus, open_triangle)
+    V, F = together(sphere, torus, torus, open_triangle)
     parts = metrics.closed_parts(F)
     assert parts == {"closed_components": 3, "closed_genus": 2}
     whole = metrics.measure(V, F, V, None, 10.0)

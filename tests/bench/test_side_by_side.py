@@ -16,18 +16,9 @@ if BENCH not in sys.path:
 
 import side_by_side  # noqa: E402
 
-from foil_testkit.testshapes import icosphere, torus_mesh  # noqa: E402
+from foil_testkit.testshapes import icosphere, together, torus_mesh  # noqa: E402
 
 CASE = "tiny-12-clean"
-
-
-def _together(*meshes):
-    Vs, Fs, offset = [], [], 0
-    for V, F in meshes:
-        Vs.append(V)
-        Fs.append(np.asarray(F) + offset)
-        offset += len(V)
-    return np.concatenate(Vs), np.concatenate(Fs)
 
 
 def _save(folder, method, V, F):
@@ -40,7 +31,7 @@ def runs(tmp_path):
     bubble = (0.3 * icosphere(1)[0], icosphere(1)[1])
     torus = torus_mesh(major=0.6, minor=0.2, n_major=16, n_minor=8)
     _save(tmp_path, "foil", *sphere)
-    _save(tmp_path, "gn_volume", *_together(sphere, bubble, torus))  # 3 pieces, 1 handle
+    _save(tmp_path, "gn_volume", *together(sphere, bubble, torus))  # 3 pieces, 1 handle
     _save(tmp_path, "shrinkwrap", *icosphere(1))
     return tmp_path
 
