@@ -75,13 +75,19 @@ def _speed(results) -> str:
             f"{_num(max(ratios))}).")
 
 
-def _accuracy(rows, n) -> str:
+def _valid_medians(rows, key, n=None) -> dict:
+    """Each method's median ``key`` over its valid meshes (of ``n`` points, if given)."""
     meds = {}
     for m in _methods_in(rows):
-        vals = [_metric(r, "chamfer") for r in _ok_rows(rows, m)
-                if r.get("n") == n and _valid(r) and _metric(r, "chamfer") is not None]
+        vals = [_metric(r, key) for r in _ok_rows(rows, m)
+                if (n is None or r.get("n") == n) and _valid(r) and _metric(r, key) is not None]
         if vals:
             meds[m] = median(vals)
+    return meds
+
+
+def _accuracy(rows, n) -> str:
+    meds = _valid_medians(rows, "chamfer", n)
     if "foil" not in meds or len(meds) < 2:
         return ""
     best = min((m for m in meds if m != "foil"), key=meds.get)
@@ -91,9 +97,7 @@ def _accuracy(rows, n) -> str:
 
 
 def _angles(rows) -> str:
-    meds = {m: median(v) for m in _methods_in(rows)
-            if (v := [_metric(r, "min_angle_p5") for r in _ok_rows(rows, m)
-                      if _valid(r) and _metric(r, "min_angle_p5") is not None])}
+    meds = _valid_medians(rows, "min_angle_p5")
     if "foil" not in meds or len(meds) < 2:
         return ""
     best = max((m for m in meds if m != "foil"), key=meds.get)
