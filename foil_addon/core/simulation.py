@@ -191,7 +191,7 @@ class FoilSimulation(TopologyChanges, Reporting):
         pressure = forces.pressure_forces(x, lvl.topo, lvl.pressure)
         if p.attraction > 0:
             pressure *= attraction.pressure_factor(
-                x, vertex_normals(x, lvl.topo), s.free, lvl.obstacles.tree,
+                x, vertex_normals(x, lvl.topo), s.free, lvl.neighbours,
                 lvl.obstacles.points, s.mean_edge, p.attraction)[:, None]
         force = forces.spring_forces(x, lvl.topo, rest, k_edge, p.tension_only) + pressure
         if p.integrator == "euler":
@@ -215,7 +215,7 @@ class FoilSimulation(TopologyChanges, Reporting):
                                                             lvl.self_gap(s.mean_edge)), s.cap)
         obst = lvl.obstacles
         reach = p.support_scale or p.support_edge_factor * s.mean_edge
-        push = contact.support_contact(x, normals, s.free, obst.tree, obst.points, reach,
+        push = contact.support_contact(x, normals, s.free, lvl.neighbours, obst.points, reach,
                                        p.contact_thickness)
         x += np.minimum(push, s.cap)[:, None] * normals
         if self.level_index == self.plan.subdivisions:

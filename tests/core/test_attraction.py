@@ -8,6 +8,7 @@ from foil_addon.core import FoilParams, wrap
 from foil_testkit import clouds
 from foil_addon.core.geometry import quality
 from foil_addon.core.constraints.attraction import pressure_factor
+from foil_addon.core.geometry.neighbour_list import NeighbourList
 
 
 def _factor(gaps, normal_z, strength=3.0, free=None, edge=1.0):
@@ -16,7 +17,8 @@ def _factor(gaps, normal_z, strength=3.0, free=None, edge=1.0):
     normals = np.tile([normal_z, 0.0, 0.0], (len(gaps), 1))
     obstacles = np.zeros((1, 3))
     free = np.ones(len(gaps), dtype=bool) if free is None else free
-    return pressure_factor(x, normals, free, cKDTree(obstacles), obstacles, edge, strength)
+    lists = NeighbourList(cKDTree(obstacles), obstacles, 32, 0.1)
+    return pressure_factor(x, normals, free, lists, obstacles, edge, strength)
 
 
 def test_foil_resting_on_the_cloud_feels_the_papers_pressure():

@@ -16,26 +16,27 @@ from ..geometry import parallel
 from ..geometry.vectors import dot
 
 
-def pressure_factor(x: np.ndarray, normals: np.ndarray, free: np.ndarray, tree, obstacles,
+def pressure_factor(x: np.ndarray, normals: np.ndarray, free: np.ndarray, neighbours, obstacles,
                     edge: float, strength: float) -> np.ndarray:
     """(n,) factor on each vertex's pressure: 1 + strength w cos.
 
     ``w`` ramps from 0 at one foil edge ``edge`` from the nearest obstacle to 1 at two; ``cos`` is
     the cosine between the inward normal and the direction to that obstacle (negative where it
     lies in front, as across a fin: there the factor eases the pressure off, or reverses it).
+    ``neighbours``: a ``NeighbourList`` over ``obstacles``.
     """
     factor = np.ones(len(x))
     ids = np.flatnonzero(free)
     if strength == 0 or len(ids) == 0:
         return factor
-    # Within an edge of an obstacle the ramp is 0 whichever obstacle is nearest: a query bounded
-    # by the edge prunes early, and only the vertices it finds nothing for need the full one.
-    gap, nearest = tree.query(x[ids], distance_upper_bound=edge, workers=parallel.workers(len(ids)))
+    # Within an edge of an obstacle the ramp is 0 whichever obstacle is nearest: the neighbour
+    # lists answer that, and only the vertices they find nothing for need the full query.
+    gap = neighbours.query(x, ids, 1, edge)[0][:, 0]
     far = np.flatnonzero(~np.isfinite(gap))
     if len(far) == 0:
         return factor
     ids = ids[far]
-    gap, nearest = tree.query(x[ids], workers=parallel.workers(len(ids)))
+    gap, nearest = neighbours.tree.query(x[ids], workers=parallel.workers(len(ids)))
     ramp = np.clip(gap / edge - 1.0, 0.0, 1.0)
     towards = (obstacles[nearest] - x[ids]) / np.maximum(gap, 1e-300)[:, None]
     factor[ids] += strength * ramp * -dot(towards, normals[ids])

@@ -19,29 +19,31 @@ from scipy.spatial import cKDTree
 from ..geometry import parallel
 from ..geometry.closest import AB, AC, E, F, G, INV, FaceFrames, dot3
 from ..geometry.mesh import Topology, face_normals_areas, row_table
+from ..geometry.neighbour_list import NeighbourList
 from ..geometry.vectors import cross, dot, norms
 
 SUPPORT_NEIGHBOURS = 16
 SAME_SHEET_COS = 0.5   # colliding vertices whose normals agree this well lie on one sheet
 
 
-def support_contact(x: np.ndarray, normals: np.ndarray, free: np.ndarray, tree: cKDTree,
-                    points: np.ndarray, reach: float, thickness: float) -> np.ndarray:
+def support_contact(x: np.ndarray, normals: np.ndarray, free: np.ndarray,
+                    neighbours: NeighbourList, points: np.ndarray, reach: float,
+                    thickness: float) -> np.ndarray:
     """Outward push that empties each free vertex's contact ball of obstacles.
 
     The contact ball has radius ``reach`` and sits on the vertex from outside (centre x + R n); an
     obstacle at height a above the tangent plane and lateral distance b is cleared by moving the
     vertex out by a - R + sqrt((R + t)^2 - b^2). Near the vertex this is the tangent-plane test
     (a + t); towards the rim it fades continuously, so obstacles entering the ball never kick the
-    vertex. Returns the (n,) outward correction (0 where nothing touched).
+    vertex. ``neighbours`` lists the obstacles ``points`` near each vertex. Returns the (n,)
+    outward correction (0 where nothing touched).
     """
     push = np.zeros(len(x))
     ids = np.flatnonzero(free)
     if len(ids) == 0:
         return push
     radius = reach + thickness
-    dist, idx = tree.query(x[ids], k=min(SUPPORT_NEIGHBOURS, len(points)),
-                           distance_upper_bound=2.0 * radius, workers=parallel.workers(len(ids)))
+    dist, idx = neighbours.query(x, ids, SUPPORT_NEIGHBOURS, 2.0 * radius)
     found = np.isfinite(dist)
     if not found.any():
         return push

@@ -17,6 +17,7 @@ from .cloud import Cloud
 from ..geometry import float32
 from ..geometry.mesh import Topology, edge_face_pairs, edge_lengths, face_edge_index, vertex_faces
 from .obstacles import Obstacles, build_obstacles
+from ..geometry.neighbour_list import NeighbourList
 from ..params import FoilParams
 
 COARSE_VERTICES = 1000          # vertices aimed at on the coarsest level
@@ -108,6 +109,9 @@ def plan_levels(p: FoilParams, cloud: Cloud) -> Plan:
     return Plan(resolution, subdivisions, target)
 
 
+NEIGHBOUR_LIST_SIZE = 32         # obstacles listed per vertex (the support contact uses 16)
+NEIGHBOUR_SKIN = 1.0            # mean edges a list reaches beyond a query's bound
+
 SPLIT_GROWTH = 1.5              # splits bring a level to at most this many times its planned
                                 # vertices (counting those the coarser levels' splits left it)
 SPLIT_DEGREE = 9                # and give no vertex more neighbours than this
@@ -135,6 +139,7 @@ class Level:
     around: np.ndarray | None = None    # faces around each vertex, for point-face contact
     edge_faces: np.ndarray | None = None  # (e, 2) the faces on each edge, for the fold guard
     stiffness_matrix: sp.csr_matrix | None = None
+    neighbours: NeighbourList | None = None   # obstacles near each vertex, for the contacts
     cfl: float = np.inf                 # 2 / omega_max at the start of the level
     clearance: float = 0.0              # sheets sharing no vertex stay this far apart
 
@@ -202,7 +207,9 @@ class Level:
             damping = critical if r.integrator != "euler" else min(critical, r.mass / dt)
         level = cls(topo=topo, obstacles=obstacles, foil_spacing=mean_edge,
                     pressure=r.pressure / (PRESSURE_LENGTH * max(cloud.spacing, mean_edge)), dt=dt,
-                    damping=damping, cfl=cfl, clearance=r.clearance)
+                    damping=damping, cfl=cfl, clearance=r.clearance,
+                    neighbours=NeighbourList(obstacles.tree, obstacles.points, NEIGHBOUR_LIST_SIZE,
+                                             NEIGHBOUR_SKIN * mean_edge))
         level.set_topology(topo)
         return level
 
