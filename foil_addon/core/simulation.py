@@ -215,8 +215,10 @@ class FoilSimulation(TopologyChanges, Reporting):
                                                             lvl.self_gap(s.mean_edge)), s.cap)
         obst = lvl.obstacles
         reach = p.support_scale or p.support_edge_factor * s.mean_edge
+        thickness = contact.floating_thickness(p.contact_thickness, s.mean_edge, self.cloud.spacing,
+                                               self.level_index < self.plan.subdivisions)
         push = contact.support_contact(x, normals, s.free, lvl.neighbours, obst.points, reach,
-                                       p.contact_thickness)
+                                       thickness)
         x += np.minimum(push, s.cap)[:, None] * normals
         if self.level_index == self.plan.subdivisions:
             # The finest level also mends points that poke out between vertices (gentler after

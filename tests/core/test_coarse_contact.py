@@ -1,0 +1,43 @@
+"""A coarse level floats off the points it spans, so the enclosure guard has less to put back."""
+
+import numpy as np
+
+from foil_addon.core import FoilParams, FoilSimulation
+from foil_addon.core.constraints import contact
+from foil_addon.core.guards.containment import Containment
+from foil_testkit import clouds
+
+FLOATING = contact.COARSE_THICKNESS
+
+
+def test_only_a_coarse_level_whose_faces_span_many_points_floats():
+    t, edge, d = 1e-4, 0.1, 0.01
+    assert contact.floating_thickness(t, edge, d, coarse=True) == FLOATING * edge
+    assert contact.floating_thickness(t, edge, d, coarse=False) == t           # the finest level
+    assert contact.floating_thickness(t, 5 * d, d, coarse=True) == t           # few points a face
+
+
+def _first_level_put_backs(monkeypatch, thickness):
+    """Vertices put back per iteration of the first level, and whether every point stayed in."""
+    monkeypatch.setattr(contact, "COARSE_THICKNESS", thickness)
+    guard, back = Containment.guard, [0]
+
+    def counted(self, *args, **kwargs):
+        reverted = guard(self, *args, **kwargs)
+        back[0] += int(reverted.sum())
+        return reverted
+
+    monkeypatch.setattr(Containment, "guard", counted)
+    sim = FoilSimulation(clouds.l_prism(2000), FoilParams(resolution=160, subdivisions=1))
+    for info in sim.steps():
+        if info.level > 0:
+            break
+    depth = sim.containment.depth
+    return back[0] / sim.iteration, bool((depth > -10 * sim.containment.allowance).all())
+
+
+def test_a_floating_coarse_level_needs_fewer_put_backs(monkeypatch):
+    resting, enclosed_resting = _first_level_put_backs(monkeypatch, 0.0)
+    floating, enclosed_floating = _first_level_put_backs(monkeypatch, FLOATING)
+    assert enclosed_resting and enclosed_floating
+    assert floating < 0.8 * resting, (floating, resting)
