@@ -24,7 +24,7 @@ from .guards.containment import Containment
 from .guards.step_guard import guard_step
 from .model import forces, integrate
 from .model.cloud import Cloud, validate_points
-from .model.levels import Level, plan_levels, resolve_params
+from .model.levels import Level, plan_levels, planned_vertices, resolve_params
 from .model.sphere import initial_foil
 from .params import FoilParams
 from .recorder import Recorder
@@ -34,6 +34,7 @@ from .state import FoilState
 from .topology_changes import TopologyChanges
 
 COARSE_LEVEL_BUDGET = 250  # a coarse level only prepares the next one: it need not settle fully
+FLOATING_EPSILON = 4.0     # a floating coarse level (contact.floats) ends at 4 times its epsilon
 MAX_RETREATS = 4           # gentler restarts of a level after a failed validation
 VALIDATE_EVERY = 10        # iterations between exact self-intersection checks (and checkpoints)
 DIVERGENCE_RADIUS = 10.0   # unit frame: the cloud spans 1, the initial sphere about 0.6
@@ -215,8 +216,9 @@ class FoilSimulation(TopologyChanges, Reporting):
                                                             lvl.self_gap(s.mean_edge)), s.cap)
         obst = lvl.obstacles
         reach = p.support_scale or p.support_edge_factor * s.mean_edge
-        thickness = contact.floating_thickness(p.contact_thickness, s.mean_edge, self.cloud.spacing,
-                                               self.level_index < self.plan.subdivisions)
+        thickness = p.contact_thickness
+        if self._floats():
+            thickness = max(thickness, contact.COARSE_THICKNESS * s.mean_edge)
         push = contact.support_contact(x, normals, s.free, lvl.neighbours, obst.points, reach,
                                        thickness)
         x += np.minimum(push, s.cap)[:, None] * normals
@@ -228,6 +230,10 @@ class FoilSimulation(TopologyChanges, Reporting):
                                               MEND_CAP * s.mean_edge, self.containment.nearest)
             x += integrate.clip_rows(mend * 0.5 ** self._retreats, s.cap)
         return normals, push
+
+    def _floats(self) -> bool:
+        return contact.floats(len(self.cloud.points), planned_vertices(self.plan, self.level_index),
+                              self.level_index < self.plan.subdivisions)
 
     def _snap(self, x: np.ndarray) -> int:
         """The paper's snapping: free vertices within the tolerance of a cloud point take it."""
@@ -274,6 +280,8 @@ class FoilSimulation(TopologyChanges, Reporting):
             self._retreat()
         level_epsilon = self.resolved.epsilon * 2.0 ** (self.plan.subdivisions - self.level_index)
         coarse = self.level_index < self.plan.subdivisions
+        if self._floats():     # it settles by creeping, not by snaps and put-backs
+            level_epsilon *= FLOATING_EPSILON
         settled = (min(displacement, drift) < level_epsilon and snapped == 0
                    and not self.containment.undone)
         ends = self._stalled or settled or (coarse and self.iteration - self.level_start

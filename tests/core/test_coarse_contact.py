@@ -10,11 +10,10 @@ from foil_testkit import clouds
 FLOATING = contact.COARSE_THICKNESS
 
 
-def test_only_a_coarse_level_whose_faces_span_many_points_floats():
-    t, edge, d = 1e-4, 0.1, 0.01
-    assert contact.floating_thickness(t, edge, d, coarse=True) == FLOATING * edge
-    assert contact.floating_thickness(t, edge, d, coarse=False) == t           # the finest level
-    assert contact.floating_thickness(t, 5 * d, d, coarse=True) == t           # few points a face
+def test_only_a_coarse_level_over_many_points_a_vertex_floats():
+    assert contact.floats(20_000, 1_000, coarse=True)
+    assert not contact.floats(20_000, 1_000, coarse=False)     # the finest level
+    assert not contact.floats(2_000, 640, coarse=True)         # the 2k clouds' first level
 
 
 def _first_level_put_backs(monkeypatch, thickness):

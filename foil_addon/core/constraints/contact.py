@@ -23,21 +23,19 @@ from ..geometry.neighbour_list import NeighbourList
 from ..geometry.vectors import cross, dot, norms
 
 SUPPORT_NEIGHBOURS = 16
-COARSE_THICKNESS = 0.15     # mean edges: how far a coarse level's foil floats off the points
-COARSE_FACE_SPACINGS = 8.0  # where its edges are longer than this many point spacings
+COARSE_THICKNESS = 0.3      # mean edges: how far a coarse level's foil floats off the points
+FLOAT_POINTS_PER_VERTEX = 4.0  # where the cloud has more points than this per planned vertex
 SAME_SHEET_COS = 0.5   # colliding vertices whose normals agree this well lie on one sheet
 
 
-def floating_thickness(thickness: float, mean_edge: float, spacing: float, coarse: bool) -> float:
-    """How far the foil floats off the obstacles: ``thickness`` (``contact_thickness``), or on a
-    coarse level whose faces span many points, COARSE_THICKNESS of an edge. Resting a hair above
-    them, a coarse face's chords cut through the points between its corners at every step, and
-    the enclosure guard puts much of the foil back (``bench/coarse_contact.py``; the finest
-    level keeps the thickness that bounds the distance error).
-    Test: tests/core/test_coarse_contact.py."""
-    if coarse and mean_edge > COARSE_FACE_SPACINGS * spacing:
-        return max(thickness, COARSE_THICKNESS * mean_edge)
-    return thickness
+def floats(n_points: int, planned_vertices: int, coarse: bool) -> bool:
+    """Whether a level's foil floats COARSE_THICKNESS of an edge off the obstacles rather than
+    ``contact_thickness``: a coarse level with more than FLOAT_POINTS_PER_VERTEX cloud points per
+    planned vertex. Resting a hair above them, a coarse face's chords cut through the points
+    between its corners at every step, and the enclosure guard puts much of the foil back
+    (``bench/coarse_contact.py``); the finest level keeps the thickness that bounds the
+    distance error. Test: tests/core/test_coarse_contact.py."""
+    return coarse and n_points > FLOAT_POINTS_PER_VERTEX * planned_vertices
 
 
 def support_contact(x: np.ndarray, normals: np.ndarray, free: np.ndarray,
