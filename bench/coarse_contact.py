@@ -1,6 +1,6 @@
-"""What floating the coarse levels off the points saves the enclosure guard: per level, the points
-tested, those found outside the step as proposed, and the vertices put back, per iteration; with
-the coarse levels' thickness (``contact.COARSE_THICKNESS``) and without it.
+"""What floating the coarse levels off dense clouds saves (``contact.floats``): per level, the
+iterations, the points the enclosure guard tests, those outside the step as proposed, and the
+vertices put back, per iteration; with the coarse levels floating and with every level resting.
 
     PYTHONPATH=. .venv/bin/python bench/coarse_contact.py                # the 20k bunny, 2-3 min
     PYTHONPATH=. .venv/bin/python bench/coarse_contact.py --cloud l_prism --size 20000
@@ -66,20 +66,20 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     parallel.QUERY_WORKERS = 1
     points = make_cloud(cases.cloud(args.cloud), args.size, 0.0, cases.SEED)["points"]
-    default = contact.COARSE_THICKNESS
+    default = contact.FLOAT_POINTS_PER_VERTEX
     print(f"# {args.cloud} {args.size}\n")
-    print("| coarse thickness (edges) | level | iterations | s | point tests / it | "
+    print("| coarse levels | level | iterations | s | point tests / it | "
           "outside as proposed / it | vertices put back / it |")
     print("|---|---|---|---|---|---|---|")
-    for thickness in (0.0, default):
-        contact.COARSE_THICKNESS = thickness
+    for label, threshold in (("resting", float("inf")), ("floating", default)):
+        contact.FLOAT_POINTS_PER_VERTEX = threshold
         try:
             rows = per_level(points)
         finally:
-            contact.COARSE_THICKNESS = default
+            contact.FLOAT_POINTS_PER_VERTEX = default
         for level, row in sorted(rows.items()):
             n = row["iterations"]
-            print(f"| {thickness:g} | {level} | {n:.0f} | {row['seconds']:.1f} | "
+            print(f"| {label} | {level} | {n:.0f} | {row['seconds']:.1f} | "
                   f"{row['tests'] / n:,.0f} | {row['outside'] / n:,.0f} | {row['put back'] / n:,.0f} |",
                   flush=True)
     return 0

@@ -7,7 +7,7 @@ from foil_addon.core.constraints import contact
 from foil_addon.core.guards.containment import Containment
 from foil_testkit import clouds
 
-FLOATING = contact.COARSE_THICKNESS
+DENSE = contact.FLOAT_POINTS_PER_VERTEX
 
 
 def test_only_a_coarse_level_over_many_points_a_vertex_floats():
@@ -16,9 +16,9 @@ def test_only_a_coarse_level_over_many_points_a_vertex_floats():
     assert not contact.floats(2_000, 640, coarse=True)         # the 2k clouds' first level
 
 
-def _first_level_put_backs(monkeypatch, thickness):
+def _first_level_put_backs(monkeypatch, threshold):
     """Vertices put back per iteration of the first level, and whether every point stayed in."""
-    monkeypatch.setattr(contact, "COARSE_THICKNESS", thickness)
+    monkeypatch.setattr(contact, "FLOAT_POINTS_PER_VERTEX", threshold)
     guard, back = Containment.guard, [0]
 
     def counted(self, *args, **kwargs):
@@ -36,7 +36,7 @@ def _first_level_put_backs(monkeypatch, thickness):
 
 
 def test_a_floating_coarse_level_needs_fewer_put_backs(monkeypatch):
-    resting, enclosed_resting = _first_level_put_backs(monkeypatch, 0.0)
-    floating, enclosed_floating = _first_level_put_backs(monkeypatch, FLOATING)
+    resting, enclosed_resting = _first_level_put_backs(monkeypatch, float("inf"))
+    floating, enclosed_floating = _first_level_put_backs(monkeypatch, DENSE)
     assert enclosed_resting and enclosed_floating
     assert floating < 0.8 * resting, (floating, resting)
