@@ -10,16 +10,13 @@ Prints one markdown row per run and level (process seconds; one query thread).
 
 from __future__ import annotations
 
-import argparse
 import time
 from collections import defaultdict
 
-import cases  # bench/cases.py (this script's folder)
-from sampling import make_cloud
+from sampling import one_cloud  # bench/sampling.py (this script's folder)
 
 from foil_addon.core import FoilSimulation
 from foil_addon.core.constraints import contact
-from foil_addon.core.geometry import parallel
 from foil_addon.core.guards.containment import Containment
 
 
@@ -60,12 +57,8 @@ def per_level(points) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--cloud", default="bunny")
-    ap.add_argument("--size", type=int, default=20000)
-    args = ap.parse_args(argv)
-    parallel.QUERY_WORKERS = 1
-    points = make_cloud(cases.cloud(args.cloud), args.size, 0.0, cases.SEED)["points"]
+    args, cloud = one_cloud(__doc__, argv)
+    points = cloud["points"]
     default = contact.FLOAT_POINTS_PER_VERTEX
     print(f"# {args.cloud} {args.size}\n")
     print("| coarse levels | level | iterations | s | point tests / it | "

@@ -10,16 +10,13 @@ queried, and the ratio to the k-d tree's time; every answer is checked against t
 
 from __future__ import annotations
 
-import argparse
 import time
 
 import numpy as np
 
-import cases  # bench/cases.py (this script's folder)
-from sampling import make_cloud
+from sampling import one_cloud  # bench/sampling.py (this script's folder)
 
 from foil_addon.core import FoilSimulation
-from foil_addon.core.geometry import parallel
 from foil_addon.core.geometry.neighbour_list import NeighbourList
 from foil_addon.core.model.levels import NEIGHBOUR_SKIN
 
@@ -27,12 +24,7 @@ VARIANTS = [(24, 0.5), (24, 1.0), (32, 0.5), (32, 1.0), (32, 2.0), (48, 1.0), (4
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--cloud", default="bunny")
-    ap.add_argument("--size", type=int, default=20000)
-    args = ap.parse_args(argv)
-    parallel.QUERY_WORKERS = 1
-    cloud = make_cloud(cases.cloud(args.cloud), args.size, 0.0, cases.SEED)
+    args, cloud = one_cloud(__doc__, argv)
     sim = FoilSimulation(cloud["points"])
     spent = {v: 0.0 for v in VARIANTS + ["tree"]}
     rebuilt = {v: 0 for v in VARIANTS}

@@ -45,3 +45,19 @@ def make_cloud(spec, n, noise, seed):
         "points": points, "true_vertices": tv, "true_faces": tf,
         "spacing": float(clouds.mean_spacing(points)), "diag": diag, "n": len(points), "noise": noise,
     }
+
+
+def one_cloud(doc: str, argv=None, size: int = 20_000):
+    """``--cloud`` and ``--size`` for the scripts that study the foil on one benchmark cloud
+    (bench/cases.py's seed, no noise), on one query thread as bench/run.py holds it: (args, cloud)."""
+    import argparse
+
+    import cases  # bench/cases.py (this folder)
+    from foil_addon.core.geometry import parallel
+
+    ap = argparse.ArgumentParser(description=doc.split("\n\n")[0])
+    ap.add_argument("--cloud", default="bunny")
+    ap.add_argument("--size", type=int, default=size)
+    args = ap.parse_args(argv)
+    parallel.QUERY_WORKERS = 1
+    return args, make_cloud(cases.cloud(args.cloud), args.size, 0.0, cases.SEED)
