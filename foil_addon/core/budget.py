@@ -7,7 +7,8 @@ The figures are peak resident memory measured on real runs by ``scripts/measure_
 - ``BYTES_PER_POINT``: a cloud point during the simulation (the unit-frame copy, its k-d tree,
   the 16-neighbour query at start-up, the obstacles: strings, samples and their trees).
 - ``BYTES_PER_VERTEX``: a foil vertex on the finest level (positions, velocities, topology,
-  sparse operators and the semi-implicit solve, contact and self-collision queries).
+  sparse operators and the semi-implicit solve, contact and self-collision queries, the
+  contacts' neighbour lists).
 - ``BYTES_PER_FRAME_VERTEX``: a vertex of one recorded frame: float32 x, y, z kept during the
   run and once more in ``WrapResult.frames`` (2 x 12 bytes, plus the float64 copy ``result()``
   maps through the levels) and, in Blender, a shape key holding 12 more (``shape_keys=True``).
@@ -36,7 +37,8 @@ from .params import FoilParams
 GIB = 1 << 30
 DEFAULT_CEILING = 2 * GIB
 BYTES_PER_POINT = 3500          # scripts/measure_memory.py: 3,071, and the enclosure guard's tables
-BYTES_PER_VERTEX = 2200         # scripts/measure_memory.py: 2,130
+BYTES_PER_VERTEX = 3000         # scripts/measure_memory.py: 2,130, and the contacts' neighbour
+                                # lists (32 obstacles a vertex: 610 bytes more at the peak)
 BYTES_PER_FRAME_VERTEX = 33     # measured 32.7: float32 xyz while running, in WrapResult.frames,
                                 # and the float64 frame result() maps through the levels
 SHAPE_KEY_BYTES_PER_VERTEX = 12  # Blender's float32 xyz per key point

@@ -107,6 +107,7 @@ class FoilSimulation(TopologyChanges, Reporting):
         self._last_displacement = np.inf
         self._window: list[np.ndarray] = []   # the last positions, for the drift test
         self._stalled = False
+        self._landed = False        # a floating level that met its test rests from then on
         self._retreats = 0
         self._checkpoint: FoilState | None = None
         self._float32: tuple[int, float32.Float32Check] | None = None   # (iteration, verdict)
@@ -232,7 +233,7 @@ class FoilSimulation(TopologyChanges, Reporting):
         return normals, push
 
     def _floats(self) -> bool:
-        return contact.floats(len(self.cloud.points), planned_vertices(self.plan, self.level_index),
+        return not self._landed and contact.floats(len(self.cloud.points), planned_vertices(self.plan, self.level_index),
                               self.level_index < self.plan.subdivisions)
 
     def _snap(self, x: np.ndarray) -> int:
@@ -280,10 +281,13 @@ class FoilSimulation(TopologyChanges, Reporting):
             self._retreat()
         level_epsilon = self.resolved.epsilon * 2.0 ** (self.plan.subdivisions - self.level_index)
         coarse = self.level_index < self.plan.subdivisions
-        if self._floats():     # it settles by creeping, not by snaps and put-backs
+        floating = self._floats()
+        if floating or self._landed:     # it prepares the next level from the air
             level_epsilon *= FLOATING_EPSILON
         settled = (min(displacement, drift) < level_epsilon and snapped == 0
                    and not self.containment.undone)
+        if settled and floating:   # it lands: on at contact_thickness until it meets the test again
+            self._landed, self._window, settled = True, [], False
         ends = self._stalled or settled or (coarse and self.iteration - self.level_start
                                             >= COARSE_LEVEL_BUDGET)
         if ends and not self._stalled and not self._validate():
@@ -398,6 +402,7 @@ class FoilSimulation(TopologyChanges, Reporting):
         self._retreats = 0
         self.level_start = self.iteration
         self._window = []
+        self._landed = False
         return True
 
     def _edge_stiffness(self, rest: np.ndarray) -> np.ndarray:
