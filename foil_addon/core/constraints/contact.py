@@ -33,8 +33,9 @@ def floats(n_points: int, planned_vertices: int, coarse: bool) -> bool:
     ``contact_thickness``: a coarse level with more than FLOAT_POINTS_PER_VERTEX cloud points per
     planned vertex. Resting a hair above them, a coarse face's chords cut through the points
     between its corners at every step, and the enclosure guard puts much of the foil back
-    (``bench/coarse_contact.py``); the finest level keeps the thickness that bounds the
-    distance error. Test: tests/core/test_coarse_contact.py."""
+    (``bench/coarse_contact.py``). Once such a level has settled it lands (the simulation's
+    ``_landed``); the finest level keeps the thickness that bounds the distance error.
+    Test: tests/core/test_coarse_contact.py."""
     return coarse and n_points > FLOAT_POINTS_PER_VERTEX * planned_vertices
 
 
