@@ -40,7 +40,7 @@ def main(argv=None) -> int:
         if level not in shadows:                     # a new level: new lists for every variant
             edge = lists.skin / NEIGHBOUR_SKIN       # the level's mean edge
             shadows.clear()
-            shadows[level] = {v: NeighbourList(lists.tree, lists.tree.data, v[0], v[1] * edge)
+            shadows[level] = {v: NeighbourList(lists.tree, v[0], v[1] * edge)
                               for v in VARIANTS}
         t = time.process_time()
         want, _ = lists.tree.query(x[rows], k=k, distance_upper_bound=bound)

@@ -107,7 +107,6 @@ class FoilSimulation(TopologyChanges, Reporting):
         self._last_displacement = np.inf
         self._window: list[np.ndarray] = []   # the last positions, for the drift test
         self._stalled = False
-        self._landed = False        # a floating level that met its test rests from then on
         self._retreats = 0
         self._checkpoint: FoilState | None = None
         self._float32: tuple[int, float32.Float32Check] | None = None   # (iteration, verdict)
@@ -233,8 +232,7 @@ class FoilSimulation(TopologyChanges, Reporting):
         return normals, push
 
     def _floats(self) -> bool:
-        return not self._landed and contact.floats(len(self.cloud.points), planned_vertices(self.plan, self.level_index),
-                              self.level_index < self.plan.subdivisions)
+        return self._floating_level and not self._landed
 
     def _snap(self, x: np.ndarray) -> int:
         """The paper's snapping: free vertices within the tolerance of a cloud point take it."""
@@ -282,7 +280,7 @@ class FoilSimulation(TopologyChanges, Reporting):
         level_epsilon = self.resolved.epsilon * 2.0 ** (self.plan.subdivisions - self.level_index)
         coarse = self.level_index < self.plan.subdivisions
         floating = self._floats()
-        if floating or self._landed:     # it prepares the next level from the air
+        if self._floating_level:     # it prepares the next level from the air
             level_epsilon *= FLOATING_EPSILON
         settled = (min(displacement, drift) < level_epsilon and snapped == 0
                    and not self.containment.undone)
@@ -375,6 +373,11 @@ class FoilSimulation(TopologyChanges, Reporting):
     # -- levels ---------------------------------------------------------------------------------
     def _enter_level(self, faces: np.ndarray) -> None:
         topo = Topology.from_faces(faces, len(self.state.x))
+        # Whether it floats until it lands (contact.floats): a property of the level's plan.
+        self._floating_level = contact.floats(len(self.cloud.points),
+                                              planned_vertices(self.plan, self.level_index),
+                                              self.level_index < self.plan.subdivisions)
+        self._landed = False        # a floating level that met its test rests from then on
         self.level = Level.build(topo, self.state.x, self.cloud, self.resolved, self.plan,
                                  self.level_index)
         self.containment.enter_level(topo, self.level.around, self.state.x)
@@ -402,7 +405,6 @@ class FoilSimulation(TopologyChanges, Reporting):
         self._retreats = 0
         self.level_start = self.iteration
         self._window = []
-        self._landed = False
         return True
 
     def _edge_stiffness(self, rest: np.ndarray) -> np.ndarray:

@@ -17,7 +17,7 @@ def _factor(gaps, normal_z, strength=3.0, free=None, edge=1.0):
     normals = np.tile([normal_z, 0.0, 0.0], (len(gaps), 1))
     obstacles = np.zeros((1, 3))
     free = np.ones(len(gaps), dtype=bool) if free is None else free
-    lists = NeighbourList(cKDTree(obstacles), obstacles, 32, 0.1)
+    lists = NeighbourList(cKDTree(obstacles), 32, 0.1)
     return pressure_factor(x, normals, free, lists, obstacles, edge, strength)
 
 

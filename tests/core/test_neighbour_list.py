@@ -24,7 +24,7 @@ def test_lists_give_the_trees_answer_while_vertices_wander(k, bound):
     rng = np.random.default_rng(3)
     points = rng.uniform(-1, 1, (3000, 3))
     tree = cKDTree(points)
-    lists = NeighbourList(tree, points, 32, 0.05)
+    lists = NeighbourList(tree, 32, 0.05)
     x = rng.uniform(-1, 1, (400, 3))
     for step in range(25):
         rows = np.flatnonzero(rng.random(len(x)) < 0.8)
@@ -37,7 +37,7 @@ def test_a_changing_vertex_count():
     rng = np.random.default_rng(4)
     points = rng.uniform(-1, 1, (2000, 3))
     tree = cKDTree(points)
-    lists = NeighbourList(tree, points, 32, 0.05)
+    lists = NeighbourList(tree, 32, 0.05)
     x = rng.uniform(-1, 1, (300, 3))
     for n in (300, 340, 250, 250):       # remeshes add and remove vertices
         x = np.vstack([x, rng.uniform(-1, 1, (max(n - len(x), 0), 3))])[:n]
@@ -49,7 +49,7 @@ def test_a_changing_vertex_count():
 def test_a_list_full_of_ties_falls_back_to_the_tree():
     points = np.vstack([np.eye(3), -np.eye(3), [[5.0, 5.0, 5.0]]])   # six at distance 1
     tree = cKDTree(points)
-    lists = NeighbourList(tree, points, 3, 0.5)
+    lists = NeighbourList(tree, 3, 0.5)
     x = np.zeros((1, 3))
     dist, idx = lists.query(x, np.array([0]), 2, 2.0)
     np.testing.assert_allclose(np.sort(dist[0]), [1.0, 1.0])

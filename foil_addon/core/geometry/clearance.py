@@ -8,12 +8,9 @@ import numpy as np
 
 from .distance import point_triangle_sq
 from .tritri import separated
+from .vectors import dot as _dot
 
 _NEXT = [1, 2, 0]
-
-
-def _dot(u, v):
-    return np.einsum("nk,nk->n", u, v)
 
 
 def segment_distances_sq(p1, q1, p2, q2) -> np.ndarray:

@@ -20,16 +20,16 @@ from .vectors import norms
 
 
 class NeighbourList:
-    """For foil vertices (rows of the positions queried), their nearest ``points`` of ``tree``."""
+    """For foil vertices (rows of the positions queried), their nearest points of ``tree``."""
 
-    def __init__(self, tree: cKDTree, points: np.ndarray, size: int, skin: float):
+    def __init__(self, tree: cKDTree, size: int, skin: float):
         self.tree = tree
-        self.size = min(size, len(points))
+        self.size = min(size, tree.n)
         self.skin = skin
-        self.missing = len(points)               # cKDTree's index for "none"
+        self.missing = tree.n                    # cKDTree's index for "none"
         # One coordinate array each (gathers of contiguous floats), and a last row at infinity
         # for the missing entries.
-        padded = np.vstack([points, np.full((1, 3), np.inf)])
+        padded = np.vstack([tree.data, np.full((1, 3), np.inf)])
         self.coords = [np.ascontiguousarray(padded[:, i]) for i in range(3)]
         self.origin = np.zeros((0, 3))
         self.ids = np.zeros((0, self.size), dtype=np.int64)
@@ -42,8 +42,10 @@ class NeighbourList:
         if n == len(self.origin):
             return
         keep = min(n, len(self.origin))
-        origin, ids, complete = np.zeros((n, 3)), np.full((n, self.size), self.missing), np.full(n, -np.inf)
-        origin[:keep], ids[:keep], complete[:keep] = self.origin[:keep], self.ids[:keep], self.complete[:keep]
+        origin, ids = np.zeros((n, 3)), np.full((n, self.size), self.missing)
+        complete = np.full(n, -np.inf)          # a new row has no list yet
+        origin[:keep], ids[:keep] = self.origin[:keep], self.ids[:keep]
+        complete[:keep] = self.complete[:keep]
         self.origin, self.ids, self.complete = origin, ids, complete
 
     def _build(self, x: np.ndarray, rows: np.ndarray, reach: float) -> None:
@@ -62,14 +64,12 @@ class NeighbourList:
         cx, cy, cz = self.coords
         dx, dy, dz = cx[ids] - y[:, 0, None], cy[ids] - y[:, 1, None], cz[ids] - y[:, 2, None]
         sq = dx * dx + dy * dy + dz * dz
-        if k == 1 < sq.shape[1]:
-            part = sq.argmin(axis=1)[:, None]
-            sq, ids = np.take_along_axis(sq, part, axis=1), np.take_along_axis(ids, part, axis=1)
-        elif k < sq.shape[1]:
-            part = np.argpartition(sq, k - 1, axis=1)[:, :k]
+        if k < self.size:
+            part = (sq.argmin(axis=1)[:, None] if k == 1
+                    else np.argpartition(sq, k - 1, axis=1)[:, :k])
             sq, ids = np.take_along_axis(sq, part, axis=1), np.take_along_axis(ids, part, axis=1)
         sq = np.where(sq < bound * bound, sq, np.inf)
-        kth = np.sqrt(sq.max(axis=1)) if sq.shape[1] == k else np.full(len(rows), np.inf)
+        kth = np.sqrt(sq.max(axis=1))            # inf where fewer than k are within the bound
         slack = self.complete[rows] - norms(y - self.origin[rows])
         return sq, ids, (slack >= bound) | (kth < slack)
 
@@ -89,8 +89,7 @@ class NeighbourList:
             left = stale[~again]        # a list full of obstacles tied at its last distance
             if len(left):
                 dist, idx = self.tree.query(y[left], k=k, distance_upper_bound=bound)
-                sq[left] = dist.reshape(len(left), -1) ** 2
-                ids[left] = np.where(np.isfinite(sq[left]), idx.reshape(len(left), -1), self.missing)
+                sq[left], ids[left] = dist.reshape(len(left), -1) ** 2, idx.reshape(len(left), -1)
         ids = np.where(np.isfinite(sq), ids, self.missing)
         return np.sqrt(sq), ids
 

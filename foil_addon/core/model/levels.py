@@ -208,7 +208,7 @@ class Level:
         level = cls(topo=topo, obstacles=obstacles, foil_spacing=mean_edge,
                     pressure=r.pressure / (PRESSURE_LENGTH * max(cloud.spacing, mean_edge)), dt=dt,
                     damping=damping, cfl=cfl, clearance=r.clearance,
-                    neighbours=NeighbourList(obstacles.tree, obstacles.points, NEIGHBOUR_LIST_SIZE,
+                    neighbours=NeighbourList(obstacles.tree, NEIGHBOUR_LIST_SIZE,
                                              NEIGHBOUR_SKIN * mean_edge))
         level.set_topology(topo)
         return level
