@@ -41,10 +41,9 @@ DIVERGENCE_RADIUS = 10.0   # unit frame: the cloud spans 1, the initial sphere a
 CONVERGENCE_WINDOW = 20    # the epsilon test also accepts a mean step over this many iterations
                            # below epsilon: contacts chatter in place, they no longer travel
 SETTLE_AFTER = 40          # iterations into the finest level after which the step cap decays,
-SETTLE_DECAY = 0.7         # by this factor per iteration: contacts that chatter come to rest,
+SETTLE_DECAY = 0.5         # by this factor per iteration: contacts that chatter come to rest,
                            # and the foil settles closer to the points than it does at full step
-                           # (60 and 0.8 took the 2k clouds 13% more iterations, the 20k bunny's
-                           # finest level 87 against 59, for a Chamfer within 1.7%)
+                           # (docs/design.md, "Coming to rest", has the figures)
 SETTLE_SMOOTHING_REACH = 1.0  # edges: foil this close to a cloud point smooths with the cap too
 STEP_CAP = 0.25            # mean edges: the most a vertex moves in one step (no jump past a contact)
 MEND_REACH, MEND_CAP = 2.0, 0.25  # mean edges: the finest level's point-face contact

@@ -1,0 +1,64 @@
+"""When and how fast the finest level settles: ``SETTLE_AFTER`` and ``SETTLE_DECAY`` side by side,
+on the benchmark's clouds (bench/cases.py's seed, one query thread).
+
+    .venv/bin/python bench/settle.py --runs 40:0.7,40:0.5             # the eight 2k clouds
+    .venv/bin/python bench/settle.py --runs 40:0.5,30:0.5 --clouds bunny --size 20000
+    .venv/bin/python bench/settle.py --clouds paper_box,coplanar4,bunny:0.005   # cloud:noise
+
+Prints, per cloud and run, the iterations (all, and on the finest level), the Chamfer to the true
+surface over the bounding-box diagonal and the process time: the figures of docs/design.md,
+"Coming to rest".
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import cases
+from sampling import make_cloud
+
+from foil_addon.core import simulation
+from foil_addon.core.geometry import parallel
+from foil_addon.core.geometry.distance import chamfer_hausdorff
+
+CLOUDS = "sphere,l_prism,star_prism,torus,bunny,spot,fandisk,suzanne"
+
+
+def settled(cloud, after: int, decay: float) -> tuple[int, int, float, float]:
+    """(iterations, finest-level iterations, Chamfer / diagonal, process seconds) of one run."""
+    simulation.SETTLE_AFTER, simulation.SETTLE_DECAY = after, decay
+    t0 = time.process_time()
+    sim = simulation.FoilSimulation(cloud["points"])
+    for _ in sim.steps():
+        pass
+    seconds = time.process_time() - t0
+    result = sim.result()
+    chamfer = chamfer_hausdorff(result.vertices, result.faces, cloud["true_vertices"],
+                                cloud["true_faces"]).chamfer / cloud["diag"]
+    return sim.iteration, sim.iteration - sim.level_start, chamfer, seconds
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--runs", default="40:0.7,40:0.5", help="AFTER:DECAY,... side by side")
+    ap.add_argument("--clouds", default=CLOUDS, help="names, each with an optional :noise")
+    ap.add_argument("--size", type=int, default=2000)
+    args = ap.parse_args(argv)
+    parallel.QUERY_WORKERS = 1
+    runs = [(int(a), float(d)) for a, d in (r.split(":") for r in args.runs.split(","))]
+    print("| cloud | " + " | ".join(f"after {a}, decay {d}: iterations (finest), Chamfer, s"
+                                    for a, d in runs) + " |")
+    print("|---|" + "---|" * len(runs))
+    for entry in args.clouds.split(","):
+        name, _, noise = entry.partition(":")
+        cloud = make_cloud(cases.cloud(name), args.size, float(noise or 0.0), cases.SEED)
+        cells = []
+        for after, decay in runs:
+            its, finest, chamfer, seconds = settled(cloud, after, decay)
+            cells.append(f"{its} ({finest}), {chamfer:.4g}, {seconds:.1f}")
+        print(f"| {entry} | " + " | ".join(cells) + " |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
