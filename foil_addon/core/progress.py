@@ -17,10 +17,10 @@ from .model.levels import Plan, planned_vertices
 
 # Iterations a level takes, from the finest back (the last entry stands for every coarser level):
 # medians of bench/bench_levels.py on the benchmark's clean clouds, 8 at 2k (2 levels) and 6 at
-# 20k (3 levels), in bench/results/levels/: the finest 33-59 at 2k (median 55), the one before
-# 5-84 (56), coarser 8-78 (59). ``--replay`` shows how far the fraction strays from the share of
+# 20k (3 levels), in bench/results/levels/: the finest 30-52 (median 50), the one before 8-84
+# (48), coarser 7-64 (52). ``--replay`` shows how far the fraction strays from the share of
 # time spent; it lags on runs much shorter than typical and jumps to 1 at their end.
-TYPICAL_ITERATIONS = (55, 56, 59)
+TYPICAL_ITERATIONS = (50, 48, 52)
 # The time per iteration of one level to the next (about 4x the vertices) grew 1.2-3.6x in the
 # same runs, mostly 2.6-3.2x into the finest level: 4 ** 0.75 = 2.8.
 COST_EXPONENT = 0.75
