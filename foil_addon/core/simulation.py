@@ -41,6 +41,8 @@ DIVERGENCE_RADIUS = 10.0   # unit frame: the cloud spans 1, the initial sphere a
 CONVERGENCE_WINDOW = 20    # the epsilon test also accepts a mean step over this many iterations
                            # below epsilon: contacts chatter in place, they no longer travel
 SETTLE_AFTER = 40          # iterations into the finest level after which the step cap decays,
+SETTLE_AFTER_LANDING = 25  # the same after a floating level (contact.floats), which landed on the
+                           # cloud: the finest level starts within about half an edge of it
 SETTLE_DECAY = 0.5         # by this factor per iteration: contacts that chatter come to rest,
                            # and the foil settles closer to the points than it does at full step
                            # (docs/design.md, "Coming to rest", has the figures)
@@ -109,6 +111,7 @@ class FoilSimulation(TopologyChanges, Reporting):
         self._retreats = 0
         self._checkpoint: FoilState | None = None
         self._float32: tuple[int, float32.Float32Check] | None = None   # (iteration, verdict)
+        self._floating_level = False
         self._enter_level(faces)
         self._validate()
         self._record(force=True)
@@ -363,8 +366,9 @@ class FoilSimulation(TopologyChanges, Reporting):
         return np.where(np.isfinite(gap), settling, 1.0)[:, None]
 
     def _settling(self) -> float:
-        """1, or a factor that decays once the finest level has run SETTLE_AFTER iterations."""
-        late = self.iteration - self.level_start - SETTLE_AFTER
+        """1, or a factor that decays once the finest level has run SETTLE_AFTER iterations
+        (SETTLE_AFTER_LANDING after a floating level: tests/core/test_coarse_contact.py)."""
+        late = self.iteration - self.level_start - self._settle_after
         if self.level_index < self.plan.subdivisions or late <= 0:
             return 1.0
         return SETTLE_DECAY ** late
@@ -373,6 +377,7 @@ class FoilSimulation(TopologyChanges, Reporting):
     def _enter_level(self, faces: np.ndarray) -> None:
         topo = Topology.from_faces(faces, len(self.state.x))
         # Whether it floats until it lands (contact.floats): a property of the level's plan.
+        self._settle_after = SETTLE_AFTER_LANDING if self._floating_level else SETTLE_AFTER
         self._floating_level = contact.floats(len(self.cloud.points),
                                               planned_vertices(self.plan, self.level_index),
                                               self.level_index < self.plan.subdivisions)

@@ -40,3 +40,22 @@ def test_a_floating_coarse_level_needs_fewer_put_backs(monkeypatch):
     floating, enclosed_floating = _first_level_put_backs(monkeypatch, DENSE)
     assert enclosed_resting and enclosed_floating
     assert floating < 0.8 * resting, (floating, resting)
+
+
+def test_after_a_floating_level_the_finest_settles_sooner():
+    """The finest level starts on the shape a floating level landed on: its settle begins after
+    SETTLE_AFTER_LANDING iterations; after a resting level, after SETTLE_AFTER."""
+    from foil_addon.core.simulation import SETTLE_AFTER, SETTLE_AFTER_LANDING, SETTLE_DECAY
+    assert SETTLE_AFTER_LANDING < SETTLE_AFTER
+    for resolution, after in ((160, SETTLE_AFTER_LANDING), (1000, SETTLE_AFTER)):
+        sim = FoilSimulation(clouds.l_prism(2000), FoilParams(resolution=resolution,
+                                                             subdivisions=1))
+        assert sim._floating_level == (after == SETTLE_AFTER_LANDING)
+        for info in sim.steps():
+            if info.level > 0:
+                break
+        assert sim.level_index == sim.plan.subdivisions and not sim._floating_level
+        sim.iteration = sim.level_start + after
+        assert sim._settling() == 1.0
+        sim.iteration += 3
+        assert sim._settling() == SETTLE_DECAY ** 3
