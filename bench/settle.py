@@ -1,8 +1,10 @@
-"""When and how fast the finest level settles: ``SETTLE_AFTER`` and ``SETTLE_DECAY`` side by side,
-on the benchmark's clouds (bench/cases.py's seed, one query thread).
+"""When and how fast the finest level settles: its start and ``SETTLE_DECAY`` side by side, on the
+benchmark's clouds (bench/cases.py's seed, one query thread). AFTER is where every finest level's
+settle starts, after a floating level too (``SETTLE_AFTER`` and ``SETTLE_AFTER_LANDING`` both; the
+simulation's own rule is 40, and 25 after a floating level).
 
     .venv/bin/python bench/settle.py --runs 40:0.7,40:0.5             # the eight 2k clouds
-    .venv/bin/python bench/settle.py --runs 40:0.5,30:0.5 --clouds bunny --size 20000
+    .venv/bin/python bench/settle.py --runs 40:0.5,25:0.5 --clouds bunny --size 20000
     .venv/bin/python bench/settle.py --clouds paper_box,coplanar4,bunny:0.005   # cloud:noise
 
 Prints, per cloud and run, the iterations (all, and on the finest level), the Chamfer to the true
@@ -27,7 +29,8 @@ CLOUDS = "sphere,l_prism,star_prism,torus,bunny,spot,fandisk,suzanne"
 
 def settled(cloud, after: int, decay: float) -> tuple[int, int, float, float]:
     """(iterations, finest-level iterations, Chamfer / diagonal, process seconds) of one run."""
-    simulation.SETTLE_AFTER, simulation.SETTLE_DECAY = after, decay
+    simulation.SETTLE_AFTER = simulation.SETTLE_AFTER_LANDING = after
+    simulation.SETTLE_DECAY = decay
     t0 = time.process_time()
     sim = simulation.FoilSimulation(cloud["points"])
     for _ in sim.steps():

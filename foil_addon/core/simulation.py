@@ -376,8 +376,9 @@ class FoilSimulation(TopologyChanges, Reporting):
     # -- levels ---------------------------------------------------------------------------------
     def _enter_level(self, faces: np.ndarray) -> None:
         topo = Topology.from_faces(faces, len(self.state.x))
-        # Whether it floats until it lands (contact.floats): a property of the level's plan.
+        # The level before floated (still set from it): this one starts on the shape it landed on.
         self._settle_after = SETTLE_AFTER_LANDING if self._floating_level else SETTLE_AFTER
+        # Whether this level floats until it lands (contact.floats): a property of its plan.
         self._floating_level = contact.floats(len(self.cloud.points),
                                               planned_vertices(self.plan, self.level_index),
                                               self.level_index < self.plan.subdivisions)
