@@ -40,8 +40,11 @@ VALIDATE_EVERY = 10        # iterations between exact self-intersection checks (
 DIVERGENCE_RADIUS = 10.0   # unit frame: the cloud spans 1, the initial sphere about 0.6
 CONVERGENCE_WINDOW = 20    # the epsilon test also accepts a mean step over this many iterations
                            # below epsilon: contacts chatter in place, they no longer travel
+LANDING_WINDOW = 8         # a landed floating level's drift test looks back this many iterations,
+LANDING_EPSILON = 2.0      # at this many times the floating level's epsilon: it rests on the
+                           # shape it floated to, and the next level refines it (docs/design.md)
 SETTLE_AFTER = 40          # iterations into the finest level after which the step cap decays,
-SETTLE_AFTER_LANDING = 25  # the same after a floating level (contact.floats), which landed on the
+SETTLE_AFTER_LANDING = 15  # the same after a floating level (contact.floats), which landed on the
                            # cloud: the finest level starts within about half an edge of it
 SETTLE_DECAY = 0.5         # by this factor per iteration: contacts that chatter come to rest,
                            # and the foil settles closer to the points than it does at full step
@@ -264,11 +267,12 @@ class FoilSimulation(TopologyChanges, Reporting):
         st.v[st.fixed | reverted] = 0.0
         displacement = float(norms(x - s.x_old).max())
         st.x = x
+        window = LANDING_WINDOW if self._landed else CONVERGENCE_WINDOW
         self._window.append(x.copy())
-        if len(self._window) > CONVERGENCE_WINDOW + 1:
+        while len(self._window) > window + 1:
             self._window.pop(0)
         drift = (float(norms(x - self._window[0]).max()) / (len(self._window) - 1)
-                 if len(self._window) > CONVERGENCE_WINDOW else np.inf)
+                 if len(self._window) > window else np.inf)
         st.iteration += 1
         self._last_displacement = displacement
         return displacement, drift
@@ -283,7 +287,7 @@ class FoilSimulation(TopologyChanges, Reporting):
         coarse = self.level_index < self.plan.subdivisions
         floating = self._floats()
         if self._floating_level:     # it prepares the next level from the air
-            level_epsilon *= FLOATING_EPSILON
+            level_epsilon *= FLOATING_EPSILON * (LANDING_EPSILON if self._landed else 1.0)
         settled = (min(displacement, drift) < level_epsilon and snapped == 0
                    and not self.containment.undone)
         if settled and floating:   # it lands: on at contact_thickness until it meets the test again

@@ -59,3 +59,23 @@ def test_after_a_floating_level_the_finest_settles_sooner():
         assert sim._settling() == 1.0
         sim.iteration += 3
         assert sim._settling() == SETTLE_DECAY ** 3
+
+
+def test_a_landed_level_measures_its_drift_over_the_shorter_window():
+    """Floating, the drift test looks back CONVERGENCE_WINDOW iterations; once landed, only
+    LANDING_WINDOW (at LANDING_EPSILON times the floating epsilon): the level rests on the shape
+    it floated to, and the next level refines it."""
+    from foil_addon.core.simulation import CONVERGENCE_WINDOW, LANDING_WINDOW
+    assert LANDING_WINDOW < CONVERGENCE_WINDOW
+    windows = {}
+    for landed in (False, True):
+        sim = FoilSimulation(clouds.l_prism(2000), FoilParams(resolution=160, subdivisions=1))
+        assert sim._floating_level
+        sim._landed = landed        # as if it had met its floating test at the start
+        lengths = []
+        for _ in range(CONVERGENCE_WINDOW + 5):
+            if sim.step().level > 0:
+                break
+            lengths.append(len(sim._window))
+        windows[landed] = max(lengths)
+    assert windows == {False: CONVERGENCE_WINDOW + 1, True: LANDING_WINDOW + 1}
