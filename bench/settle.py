@@ -1,7 +1,7 @@
 """When and how fast the finest level settles: its start and ``SETTLE_DECAY`` side by side, on the
 benchmark's clouds (bench/cases.py's seed, one query thread). AFTER is where every finest level's
 settle starts, after a floating level too (``SETTLE_AFTER`` and ``SETTLE_AFTER_LANDING`` both; the
-simulation's own rule is 40, and 25 after a floating level).
+simulation's own rule is 40, and 15 after a floating level).
 
     .venv/bin/python bench/settle.py --runs 40:0.7,40:0.5             # the eight 2k clouds
     .venv/bin/python bench/settle.py --runs 40:0.5,25:0.5 --clouds bunny --size 20000
