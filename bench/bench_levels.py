@@ -39,7 +39,8 @@ def levels_of(points) -> dict:
         if info.level == level:       # the step that subdivides reports the next level's size
             row["vertices"] = info.n_vertices
         last, level = now, info.level
-    return {"planned_levels": sim.plan.subdivisions + 1, "total_s": time.perf_counter() - start,
+    return {"points": len(sim.cloud.points), "planned_levels": sim.plan.subdivisions + 1,
+            "total_s": time.perf_counter() - start,
             "iterations": sim.iteration, "converged": sim.converged, "levels": rows}
 
 
@@ -48,7 +49,8 @@ def replay(path: str) -> None:
         levels = {int(k): row for k, row in run["levels"].items()}
         steps = [(k, row["seconds"] / row["iterations"], row["vertices"])
                  for k, row in sorted(levels.items()) for _ in range(row["iterations"])]
-        est = ProgressEstimate(Plan(levels[0]["vertices"], run["planned_levels"] - 1, 0), 4000)
+        est = ProgressEstimate(Plan(levels[0]["vertices"], run["planned_levels"] - 1, 0), 4000,
+                               run["points"])
         spent = np.cumsum([s for _, s, _ in steps]) / sum(s for _, s, _ in steps)
         stray = []
         for i, (_level, seconds, _vertices) in enumerate(steps):

@@ -66,7 +66,8 @@ class Stepper:
 
     def __init__(self, sim: FoilSimulation):
         self.sim = sim
-        self.estimate = ProgressEstimate(sim.plan, sim.params.max_iterations)
+        self.estimate = ProgressEstimate(sim.plan, sim.params.max_iterations,
+                                         len(sim.cloud.points))
         self.result = None
         self.error: Exception | None = None
         self.ended = threading.Event()      # run() returned (result, error or stopped)

@@ -2,8 +2,8 @@
 and the measured time per iteration, so the bar reaches 100% when the run ends, never going back.
 
 A run is ``plan.subdivisions + 1`` levels, coarse to fine; each is expected to take the iterations
-typical of its place from the finest (``TYPICAL_ITERATIONS``, measured with bench/bench_levels.py
-on the benchmark's clouds). A level's time per iteration is measured while it runs; a level not
+typical of its place from the finest (``TYPICAL_RESTING``, or ``TYPICAL_AFLOAT`` where the coarse
+levels float; measured with bench/bench_levels.py on the benchmark's clouds). A level's time per iteration is measured while it runs; a level not
 reached yet is priced from the latest measured one, scaled by its planned vertices to the power
 ``COST_EXPONENT`` (a step costs less than linearly more on a bigger foil: fixed overheads).
 Shown by tests/core/test_progress.py.
@@ -13,14 +13,18 @@ from __future__ import annotations
 
 from math import ceil
 
+from .constraints import contact
 from .model.levels import Plan, planned_vertices
 
 # Iterations a level takes, from the finest back (the last entry stands for every coarser level):
-# medians of bench/bench_levels.py on the benchmark's clean clouds, 8 at 2k (2 levels) and 6 at
-# 20k (3 levels), in bench/results/levels/: the finest 30-52 (median 50), the one before 8-84
-# (48), coarser 7-64 (52). ``--replay`` shows how far the fraction strays from the share of
-# time spent; it lags on runs much shorter than typical and jumps to 1 at their end.
-TYPICAL_ITERATIONS = (50, 48, 52)
+# medians of bench/bench_levels.py on the benchmark's clean clouds, in bench/results/levels/. Over
+# the 8 clouds at 2k (2 levels, resting on the points): the finest 33-52 (median 50), the coarse
+# 8-84 (62). Over the 6 at 20k (3 levels, the coarse ones floating, contact.floats): the finest
+# 25-29 (26: it starts on the shape the level before landed on), the one before 15-41 (28.5),
+# the first 7-64 (49.5). ``--replay`` shows how far the fraction strays from the share of time
+# spent; it lags on runs much shorter than typical and jumps to 1 at their end.
+TYPICAL_RESTING = (50, 62)
+TYPICAL_AFLOAT = (26, 29, 50)
 # The time per iteration of one level to the next (about 4x the vertices) grew 1.2-3.6x in the
 # same runs, mostly 2.6-3.2x into the finest level: 4 ** 0.75 = 2.8.
 COST_EXPONENT = 0.75
@@ -34,8 +38,13 @@ class ProgressEstimate:
     long it took); ``fraction`` (0..1, never decreasing, 1.0 exactly when ``info.done``) and
     ``eta`` (seconds left, None until a step was timed) follow."""
 
-    def __init__(self, plan: Plan, max_iterations: int):
+    def __init__(self, plan: Plan, max_iterations: int, n_points: int | None = None):
+        """``n_points``: the cloud's, to tell a run whose coarse levels float (TYPICAL_AFLOAT)
+        from one whose levels rest on the points (TYPICAL_RESTING, also when not given)."""
         self.levels = plan.subdivisions + 1
+        self.table = (TYPICAL_AFLOAT if n_points is not None and plan.subdivisions > 0
+                      and contact.floats(n_points, planned_vertices(plan, plan.subdivisions - 1),
+                                         True) else TYPICAL_RESTING)
         self.vertices = [planned_vertices(plan, i) for i in range(self.levels)]
         self.max_iterations = max_iterations
         self.iteration = 0
@@ -51,7 +60,7 @@ class ProgressEstimate:
 
     def typical(self, level: int) -> int:
         back = self.levels - 1 - level
-        return TYPICAL_ITERATIONS[min(back, len(TYPICAL_ITERATIONS) - 1)]
+        return self.table[min(back, len(self.table) - 1)]
 
     def update(self, info, seconds: float) -> None:
         """One step seen. The step that ends a level reports the next level: its time and
