@@ -1,9 +1,10 @@
 """When and how fast the finest level settles: its start and ``SETTLE_DECAY`` side by side, on the
 benchmark's clouds (bench/cases.py's seed, one query thread). AFTER is where every finest level's
 settle starts, after a floating level too (``SETTLE_AFTER`` and ``SETTLE_AFTER_LANDING`` both; the
-simulation's own rule is 40, and 15 after a floating level).
+simulation's own rule, ``own``, is 40, and 15 after a floating level).
 
-    .venv/bin/python bench/settle.py --runs 40:0.7,40:0.5             # the eight 2k clouds
+    .venv/bin/python bench/settle.py --runs own:0.5,own:0.35          # the eight 2k clouds
+    .venv/bin/python bench/settle.py --runs own:0.5,own:0.35 --size 20000
     .venv/bin/python bench/settle.py --runs 40:0.5,25:0.5 --clouds bunny --size 20000
     .venv/bin/python bench/settle.py --clouds paper_box,coplanar4,bunny:0.005   # cloud:noise
 
@@ -27,9 +28,14 @@ from foil_addon.core.geometry.distance import chamfer_hausdorff
 CLOUDS = "sphere,l_prism,star_prism,torus,bunny,spot,fandisk,suzanne"
 
 
-def settled(cloud, after: int, decay: float) -> tuple[int, int, float, float]:
-    """(iterations, finest-level iterations, Chamfer / diagonal, process seconds) of one run."""
-    simulation.SETTLE_AFTER = simulation.SETTLE_AFTER_LANDING = after
+OWN = (simulation.SETTLE_AFTER, simulation.SETTLE_AFTER_LANDING)
+
+
+def settled(cloud, after: int | None, decay: float) -> tuple[int, int, float, float]:
+    """(iterations, finest-level iterations, Chamfer / diagonal, process seconds) of one run;
+    ``after`` None: the simulation's own starts."""
+    simulation.SETTLE_AFTER, simulation.SETTLE_AFTER_LANDING = OWN if after is None else (after,
+                                                                                          after)
     simulation.SETTLE_DECAY = decay
     t0 = time.process_time()
     sim = simulation.FoilSimulation(cloud["points"])
@@ -44,13 +50,14 @@ def settled(cloud, after: int, decay: float) -> tuple[int, int, float, float]:
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--runs", default="40:0.7,40:0.5", help="AFTER:DECAY,... side by side")
+    ap.add_argument("--runs", default="own:0.5,own:0.35", help="AFTER:DECAY,... side by side")
     ap.add_argument("--clouds", default=CLOUDS, help="names, each with an optional :noise")
     ap.add_argument("--size", type=int, default=2000)
     args = ap.parse_args(argv)
     parallel.QUERY_WORKERS = 1
-    runs = [(int(a), float(d)) for a, d in (r.split(":") for r in args.runs.split(","))]
-    print("| cloud | " + " | ".join(f"after {a}, decay {d}: iterations (finest), Chamfer, s"
+    runs = [(None if a == "own" else int(a), float(d))
+            for a, d in (r.split(":") for r in args.runs.split(","))]
+    print("| cloud | " + " | ".join(f"after {a or 'own'}, decay {d}: iterations (finest), Chamfer, s"
                                     for a, d in runs) + " |")
     print("|---|" + "---|" * len(runs))
     for entry in args.clouds.split(","):

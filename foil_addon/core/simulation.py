@@ -46,7 +46,7 @@ LANDING_EPSILON = 2.0      # at this many times the floating level's epsilon: it
 SETTLE_AFTER = 40          # iterations into the finest level after which the step cap decays,
 SETTLE_AFTER_LANDING = 15  # the same after a floating level (contact.floats), which landed on the
                            # cloud: the finest level starts within about half an edge of it
-SETTLE_DECAY = 0.5         # by this factor per iteration: contacts that chatter come to rest,
+SETTLE_DECAY = 0.35        # by this factor per iteration: contacts that chatter come to rest,
                            # and the foil settles closer to the points than it does at full step
                            # (docs/design.md, "Coming to rest", has the figures)
 SETTLE_SMOOTHING_REACH = 1.0  # edges: foil this close to a cloud point smooths with the cap too
