@@ -88,9 +88,9 @@ def test_the_vertex_count_is_the_simulations_own(kw):
 
 def test_the_frame_count_and_stride_bound_the_recorder():
     points = np.random.default_rng(1).normal(size=(500, 3))
-    # 70 iterations: before the settle (from iteration 40 on, halving the step cap each
-    # iteration) can meet even this epsilon
-    p = FoilParams(resolution=200, subdivisions=0, max_iterations=70, epsilon=1e-12,
+    # 60 iterations: before the settle (from iteration 40 on, the step cap shrinking to
+    # SETTLE_DECAY of itself each iteration) can meet even this epsilon
+    p = FoilParams(resolution=200, subdivisions=0, max_iterations=60, epsilon=1e-12,
                    record_every=3, max_frames=20)
     sim = FoilSimulation(points, p)
     held = 0
