@@ -34,8 +34,8 @@ OWN = (simulation.SETTLE_AFTER, simulation.SETTLE_AFTER_LANDING)
 def settled(cloud, after: int | None, decay: float) -> tuple[int, int, float, float]:
     """(iterations, finest-level iterations, Chamfer / diagonal, process seconds) of one run;
     ``after`` None: the simulation's own starts."""
-    simulation.SETTLE_AFTER, simulation.SETTLE_AFTER_LANDING = OWN if after is None else (after,
-                                                                                          after)
+    starts = OWN if after is None else (after, after)
+    simulation.SETTLE_AFTER, simulation.SETTLE_AFTER_LANDING = starts
     simulation.SETTLE_DECAY = decay
     t0 = time.process_time()
     sim = simulation.FoilSimulation(cloud["points"])

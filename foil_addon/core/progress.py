@@ -22,8 +22,8 @@ from .model.levels import Plan, planned_vertices
 # the 8 clouds at 2k (2 levels, resting on the points): the finest 33-50 (median 48.5), the
 # coarse 8-84 (62). Over the 6 at 20k (3 levels, the coarse ones floating, contact.floats): the
 # finest 22-26 (22.5: it starts on the shape the level before landed on), the one before 15-41
-# (28.5), the first 7-64 (49.5). ``--replay`` shows how far the fraction strays from the share of time
-# spent; it lags on runs much shorter than typical and jumps to 1 at their end.
+# (28.5), the first 7-64 (49.5). ``--replay`` shows how far the fraction strays from the share
+# of time spent; it lags on runs much shorter than typical and jumps to 1 at their end.
 TYPICAL_RESTING = (48, 62)
 TYPICAL_AFLOAT = (22, 29, 50)
 # The time per iteration of one level to the next (about 4x the vertices) grew 1.2-3.6x in the
@@ -44,8 +44,8 @@ class ProgressEstimate:
         from one whose levels rest on the points (TYPICAL_RESTING, also when not given)."""
         self.levels = plan.subdivisions + 1
         self.table = (TYPICAL_AFLOAT if n_points is not None and plan.subdivisions > 0
-                      and contact.floats(n_points, planned_vertices(plan, plan.subdivisions - 1),
-                                         True) else TYPICAL_RESTING)
+                      and contact.level_floats(n_points, plan, plan.subdivisions - 1)
+                      else TYPICAL_RESTING)
         self.vertices = [planned_vertices(plan, i) for i in range(self.levels)]
         self.max_iterations = max_iterations
         self.iteration = 0

@@ -24,7 +24,7 @@ from .guards.containment import Containment
 from .guards.step_guard import guard_step
 from .model import forces, integrate
 from .model.cloud import Cloud, validate_points
-from .model.levels import Level, plan_levels, planned_vertices, resolve_params
+from .model.levels import Level, plan_levels, resolve_params
 from .model.sphere import initial_foil
 from .params import FoilParams
 from .recorder import Recorder
@@ -267,9 +267,9 @@ class FoilSimulation(TopologyChanges, Reporting):
         st.v[st.fixed | reverted] = 0.0
         displacement = float(norms(x - s.x_old).max())
         st.x = x
-        window = LANDING_WINDOW if self._landed else CONVERGENCE_WINDOW
+        window = LANDING_WINDOW if self._landed else CONVERGENCE_WINDOW   # landing empties it
         self._window.append(x.copy())
-        while len(self._window) > window + 1:
+        if len(self._window) > window + 1:
             self._window.pop(0)
         drift = (float(norms(x - self._window[0]).max()) / (len(self._window) - 1)
                  if len(self._window) > window else np.inf)
@@ -383,9 +383,8 @@ class FoilSimulation(TopologyChanges, Reporting):
         # The level before floated (still set from it): this one starts on the shape it landed on.
         self._settle_after = SETTLE_AFTER_LANDING if self._floating_level else SETTLE_AFTER
         # Whether this level floats until it lands (contact.floats): a property of its plan.
-        self._floating_level = contact.floats(len(self.cloud.points),
-                                              planned_vertices(self.plan, self.level_index),
-                                              self.level_index < self.plan.subdivisions)
+        self._floating_level = contact.level_floats(len(self.cloud.points), self.plan,
+                                                    self.level_index)
         self._landed = False        # a floating level that met its test rests from then on
         self.level = Level.build(topo, self.state.x, self.cloud, self.resolved, self.plan,
                                  self.level_index)

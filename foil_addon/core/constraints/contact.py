@@ -21,6 +21,7 @@ from ..geometry.closest import AB, AC, E, F, G, INV, FaceFrames, dot3
 from ..geometry.mesh import Topology, face_normals_areas, row_table
 from ..geometry.neighbour_list import NeighbourList
 from ..geometry.vectors import cross, dot, norms
+from ..model import levels
 
 SUPPORT_NEIGHBOURS = 16
 COARSE_THICKNESS = 0.3      # mean edges: how far a coarse level's foil floats off the points
@@ -37,6 +38,12 @@ def floats(n_points: int, planned_vertices: int, coarse: bool) -> bool:
     ``_landed``); the finest level keeps the thickness that bounds the distance error.
     Test: tests/core/test_coarse_contact.py."""
     return coarse and n_points > FLOAT_POINTS_PER_VERTEX * planned_vertices
+
+
+def level_floats(n_points: int, plan: levels.Plan, level: int) -> bool:
+    """``floats`` for level ``level`` of ``plan``: the one rule the simulation (which level
+    floats) and the progress estimate (which iteration counts to expect) share."""
+    return floats(n_points, levels.planned_vertices(plan, level), level < plan.subdivisions)
 
 
 def support_contact(x: np.ndarray, normals: np.ndarray, free: np.ndarray,
