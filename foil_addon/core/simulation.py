@@ -34,7 +34,8 @@ from .state import FoilState
 from .topology_changes import TopologyChanges
 
 COARSE_LEVEL_BUDGET = 250  # a coarse level only prepares the next one: it need not settle fully
-FLOATING_EPSILON = 4.0     # a floating coarse level (contact.floats) ends at 4 times its epsilon
+COARSE_EPSILON = 4.0       # a coarse level with at least as many cloud points as vertices ends
+                           # at 4 times its epsilon: the next level's vertices refine its shape
 MAX_RETREATS = 4           # gentler restarts of a level after a failed validation
 VALIDATE_EVERY = 10        # iterations between exact self-intersection checks (and checkpoints)
 DIVERGENCE_RADIUS = 10.0   # unit frame: the cloud spans 1, the initial sphere about 0.6
@@ -286,8 +287,8 @@ class FoilSimulation(TopologyChanges, Reporting):
         level_epsilon = self.resolved.epsilon * 2.0 ** (self.plan.subdivisions - self.level_index)
         coarse = self.level_index < self.plan.subdivisions
         floating = self._floats()
-        if self._floating_level:     # it prepares the next level from the air
-            level_epsilon *= FLOATING_EPSILON * (LANDING_EPSILON if self._landed else 1.0)
+        if self._dense_level:        # it prepares the next level, from the air if it floats
+            level_epsilon *= COARSE_EPSILON * (LANDING_EPSILON if self._landed else 1.0)
         settled = (min(displacement, drift) < level_epsilon and snapped == 0
                    and not self.containment.undone)
         if settled and floating:   # it lands: on at contact_thickness until it meets the test again
@@ -386,6 +387,8 @@ class FoilSimulation(TopologyChanges, Reporting):
         self._floating_level = contact.level_floats(len(self.cloud.points), self.plan,
                                                     self.level_index)
         self._landed = False        # a floating level that met its test rests from then on
+        self._dense_level = contact.level_is_dense(len(self.cloud.points), self.plan,
+                                                   self.level_index)
         self.level = Level.build(topo, self.state.x, self.cloud, self.resolved, self.plan,
                                  self.level_index)
         self.containment.enter_level(topo, self.level.around, self.state.x)

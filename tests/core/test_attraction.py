@@ -43,8 +43,10 @@ def test_fixed_vertices_and_zero_strength_keep_the_papers_pressure():
 
 @pytest.fixture(scope="module")
 def notch_wraps():
-    """The L prism: the foil spans its notch as a web before it sinks in."""
-    points = clouds.l_prism(1000, seed=1).points
+    """The L prism: the foil spans its notch as a web before it sinks in. Sparse (fewer points
+    than the coarse level's vertices), so that the coarse level settles fully either way and
+    the two runs differ by the attraction alone (contact.level_is_dense)."""
+    points = clouds.l_prism(600, seed=1).points
     return points, {a: wrap(points, FoilParams(attraction=a)) for a in (0.0, 3.0)}
 
 

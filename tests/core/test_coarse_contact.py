@@ -79,3 +79,28 @@ def test_a_landed_level_measures_its_drift_over_the_shorter_window():
             lengths.append(len(sim._window))
         windows[landed] = max(lengths)
     assert windows == {False: CONVERGENCE_WINDOW + 1, True: LANDING_WINDOW + 1}
+
+
+def _first_level_iterations(monkeypatch, points, coarse_epsilon):
+    from foil_addon.core import simulation
+    monkeypatch.setattr(simulation, "COARSE_EPSILON", coarse_epsilon)
+    sim = FoilSimulation(points)
+    for info in sim.steps():
+        if info.level > 0 or info.done:
+            break
+    return sim.iteration
+
+
+def test_only_a_coarse_level_over_a_cloud_denser_than_itself_ends_early(monkeypatch):
+    """A coarse level with a point or more per vertex (the 2k clouds' first) ends at
+    COARSE_EPSILON times its epsilon: the finest level refines its shape. One over a sparse
+    cloud (the 12 points of the paper's box) settles fully: there the coarse shape is the
+    membrane between the pins, which the finest level would take long to finish."""
+    dense = clouds.l_prism(2000).points
+    assert contact.level_is_dense(len(dense), FoilSimulation(dense).plan, 0)
+    assert (_first_level_iterations(monkeypatch, dense, 4.0)
+            < 0.85 * _first_level_iterations(monkeypatch, dense, 1.0))
+    sparse = clouds.paper_box().points
+    assert not contact.level_is_dense(len(sparse), FoilSimulation(sparse).plan, 0)
+    assert (_first_level_iterations(monkeypatch, sparse, 4.0)
+            == _first_level_iterations(monkeypatch, sparse, 1.0))

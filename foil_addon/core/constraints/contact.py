@@ -25,6 +25,7 @@ from ..model import levels
 
 SUPPORT_NEIGHBOURS = 16
 COARSE_THICKNESS = 0.3      # mean edges: how far a coarse level's foil floats off the points
+DENSE_POINTS_PER_VERTEX = 1.0  # see level_is_dense
 FLOAT_POINTS_PER_VERTEX = 4.0  # where the cloud has more points than this per planned vertex
 SAME_SHEET_COS = 0.5   # colliding vertices whose normals agree this well lie on one sheet
 
@@ -44,6 +45,16 @@ def level_floats(n_points: int, plan: levels.Plan, level: int) -> bool:
     """``floats`` for level ``level`` of ``plan``: the one rule the simulation (which level
     floats) and the progress estimate (which iteration counts to expect) share."""
     return floats(n_points, levels.planned_vertices(plan, level), level < plan.subdivisions)
+
+
+def level_is_dense(n_points: int, plan: levels.Plan, level: int) -> bool:
+    """Whether level ``level`` of ``plan`` is a coarse level with at least DENSE_POINTS_PER_VERTEX
+    cloud points per planned vertex (every floating level is): its shape rests on the cloud
+    closely enough that the next level's vertices refine it, so it need not settle as closely
+    as a membrane stretched between a sparse cloud's pins (the 4 coplanar points of the
+    benchmark end 3 times farther off when their coarse level stops early)."""
+    return (level < plan.subdivisions
+            and n_points >= DENSE_POINTS_PER_VERTEX * levels.planned_vertices(plan, level))
 
 
 def support_contact(x: np.ndarray, normals: np.ndarray, free: np.ndarray,
