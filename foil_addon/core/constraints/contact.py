@@ -52,7 +52,9 @@ def level_is_dense(n_points: int, plan: levels.Plan, level: int) -> bool:
     cloud points per planned vertex (every floating level is): its shape rests on the cloud
     closely enough that the next level's vertices refine it, so it need not settle as closely
     as a membrane stretched between a sparse cloud's pins (the 4 coplanar points of the
-    benchmark end 3 times farther off when their coarse level stops early)."""
+    benchmark end 2.9 times farther off when their coarse level stops early).
+    Test: test_coarse_contact.py::test_only_a_coarse_level_over_a_cloud_denser_than_itself_ends_early.
+    """
     return (level < plan.subdivisions
             and n_points >= DENSE_POINTS_PER_VERTEX * levels.planned_vertices(plan, level))
 
