@@ -1,4 +1,5 @@
-"""A coarse level floats off the points it spans, so the enclosure guard has less to put back."""
+"""A coarse level floats off the points it spans, so the enclosure guard has less to put back;
+over a cloud denser than itself it ends sooner."""
 
 import numpy as np
 
