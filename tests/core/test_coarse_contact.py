@@ -3,7 +3,7 @@ over a cloud denser than itself it ends sooner."""
 
 import numpy as np
 
-from foil_addon.core import FoilParams, FoilSimulation
+from foil_addon.core import FoilParams, FoilSimulation, simulation
 from foil_addon.core.constraints import contact
 from foil_addon.core.guards.containment import Containment
 from foil_testkit import clouds
@@ -83,7 +83,6 @@ def test_a_landed_level_measures_its_drift_over_the_shorter_window():
 
 
 def _first_level_iterations(monkeypatch, points, coarse_epsilon):
-    from foil_addon.core import simulation
     monkeypatch.setattr(simulation, "COARSE_EPSILON", coarse_epsilon)
     sim = FoilSimulation(points)
     for info in sim.steps():
