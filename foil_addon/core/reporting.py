@@ -10,7 +10,7 @@ import numpy as np
 from . import budget
 from .geometry import float32
 from .geometry.mesh import edge_lengths, enclosed_volume
-from .geometry.quality import triangle_min_angles
+from .geometry.quality import smallest_angle
 from .model import forces
 from .result import WrapResult
 
@@ -23,9 +23,7 @@ class Reporting:
         if not rec.due(st.iteration, st.stage, force):
             return
         lengths = edge_lengths(st.x, lvl.topo.edges)
-        nearest = np.full(len(st.x), np.inf)
-        np.minimum.at(nearest, lvl.topo.edges[:, 0], lengths)
-        np.minimum.at(nearest, lvl.topo.edges[:, 1], lengths)
+        nearest = _least_per_row(lvl.topo.edge_incidence, lengths)
         rest = forces.rest_lengths(lengths, self.resolved.rest_length_ratio,
                                    self.resolved.tension_only)
         # The paper's energy (springs and uniform pressure work); the attraction has no potential.
@@ -38,7 +36,7 @@ class Reporting:
             "max_displacement": min(self._last_displacement, 1e300) * scale,
             "mean_nn_distance": float(nearest.mean()) * scale,
             "fixed_count": int(st.fixed.sum()),
-            "min_angle": float(triangle_min_angles(st.x, lvl.topo.faces).min()),
+            "min_angle": smallest_angle(st.x, lvl.topo.faces),
             "energy": energy})
 
     def float32_check(self) -> float32.Float32Check:
@@ -66,3 +64,16 @@ class Reporting:
             snapped_point=self.cloud.to_input_rows(st.snapped_point),
             unguarded=self.cloud.over_input_rows(self.containment.lost),
             collapses=self.collapses, edge_flips=self.flips)
+
+
+def _least_per_row(incidence, values: np.ndarray) -> np.ndarray:
+    """(n,) the least of ``values`` (one per column) over each row's columns of a sparse matrix,
+    inf for an empty row: each vertex's shortest edge, in one gather (``np.minimum.at`` over
+    the edges' two ends took five times as long).
+    Test: test_wrap.py::test_the_last_frame_s_statistics_measure_it."""
+    starts, counts = incidence.indptr[:-1], np.diff(incidence.indptr)
+    out = np.full(len(counts), np.inf)
+    rows = np.flatnonzero(counts)
+    if len(rows):
+        out[rows] = np.minimum.reduceat(values[incidence.indices], starts[rows])
+    return out

@@ -116,6 +116,7 @@ class FoilSimulation(TopologyChanges, Reporting):
         self._checkpoint: FoilState | None = None
         self._float32: tuple[int, float32.Float32Check] | None = None   # (iteration, verdict)
         self._floating_level = False
+        self._decay = None          # (state, fixed, decay) of the last ``_edge_stiffness``
         self._enter_level(faces)
         self._validate()
         self._record(force=True)
@@ -419,12 +420,20 @@ class FoilSimulation(TopologyChanges, Reporting):
         return True
 
     def _edge_stiffness(self, rest: np.ndarray) -> np.ndarray:
-        """k_ij = k L_ij (so tension does not depend on resolution) times the Appendix A decay."""
-        p = self.resolved
-        decay = forces.stiffness_decay(self.state.x, self.level.topo, self.state.fixed,
-                                       self.level.foil_spacing, p.distance_factor_strength,
-                                       self.radius_of_effectiveness)
-        return p.stiffness * rest * decay
+        """k_ij = k L_ij (so tension does not depend on resolution) times the Appendix A decay.
+        The decay is kept for the state it was computed on: a recorded frame's energy and the
+        next step's forces read the same positions (a k-d tree over the fixed vertices each).
+        Test: test_wrap.py::test_the_kept_stiffness_decay_follows_the_snaps."""
+        p, st, lvl = self.resolved, self.state, self.level
+        key = (st.x, lvl.topo, lvl.foil_spacing)
+        cached = self._decay
+        if (cached is None or any(a is not b for a, b in zip(cached[0], key))
+                or not np.array_equal(cached[1], st.fixed)):
+            decay = forces.stiffness_decay(st.x, lvl.topo, st.fixed, lvl.foil_spacing,
+                                           p.distance_factor_strength,
+                                           self.radius_of_effectiveness)
+            cached = self._decay = (key, st.fixed.copy(), decay)
+        return p.stiffness * rest * cached[2]
 
     @property
     def radius_of_effectiveness(self) -> float:

@@ -54,3 +54,18 @@ def test_a_list_full_of_ties_falls_back_to_the_tree():
     dist, idx = lists.query(x, np.array([0]), 2, 2.0)
     np.testing.assert_allclose(np.sort(dist[0]), [1.0, 1.0])
     assert set(idx[0]) <= set(range(6))
+
+
+def test_any_within_is_the_tree_s_answer():
+    rng = np.random.default_rng(5)
+    points = rng.uniform(-1, 1, (2000, 3))
+    tree = cKDTree(points)
+    lists = NeighbourList(tree, 32, 0.05)
+    x = rng.uniform(-1.2, 1.2, (500, 3))
+    for step in range(20):
+        rows = np.flatnonzero(rng.random(len(x)) < 0.7)
+        near = lists.any_within(x, rows, 0.1)
+        want = np.isfinite(tree.query(x[rows], k=1, distance_upper_bound=0.1)[0])
+        np.testing.assert_array_equal(near, want)
+        assert 0 < near.sum() < len(rows)
+        x = x + rng.normal(scale=0.02 if step % 4 else 0.2, size=x.shape)

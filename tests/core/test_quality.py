@@ -8,7 +8,8 @@ from foil_addon.core.geometry.distance import point_triangle_sq
 from foil_addon.core.geometry.quality import (bbox_diagonal, chamfer_hausdorff, degenerate_faces,
                                      edge_topology, enclosure, has_self_intersection,
                                      intersecting_faces, point_mesh_distance, sample_surface,
-                                     self_intersections, triangle_min_angles, winding_numbers,
+                                     self_intersections, smallest_angle, triangle_min_angles,
+                                     winding_numbers,
                                      winding_numbers_exact)
 from foil_testkit.testshapes import dented_box, icosphere, signed_volume, torus_mesh
 from foil_addon.core.geometry.tritri import segment_triangle, triangles_intersect
@@ -102,6 +103,22 @@ def test_degenerate_and_min_angles():
     assert ang[0] == pytest.approx(60) and ang[1] == pytest.approx(45) and ang[2] == 0
     assert degenerate_faces(V, F).tolist() == [False, False, True, True]
     assert edge_topology(F).degenerate_faces == 1
+
+
+def test_smallest_angle_of_a_mesh():
+    """The frame statistic (one angle per face) is the least of every face's three angles."""
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        V = rng.normal(size=(12, 3)) * rng.uniform(0.01, 100.0)
+        F = np.array([rng.permutation(12)[:3] for _ in range(15)])
+        assert smallest_angle(V, F) == pytest.approx(triangle_min_angles(V, F).min(), abs=1e-9)
+    V, F = icosphere(2)
+    assert smallest_angle(V, F) == pytest.approx(triangle_min_angles(V, F).min(), abs=1e-9)
+    assert smallest_angle(V, F) > 50
+    flat = np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0], [0, 1, 0]], dtype=float)
+    assert smallest_angle(flat, [[0, 1, 3]]) == pytest.approx(45)
+    assert smallest_angle(flat, [[0, 1, 3], [0, 1, 2]]) == 0      # collinear corners
+    assert smallest_angle(flat, [[0, 1, 3], [0, 0, 1]]) == 0      # a repeated corner
 
 
 # -- self-intersection ------------------------------------------------------------------------

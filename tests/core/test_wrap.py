@@ -73,6 +73,17 @@ def test_history_is_on_the_final_topology(box_result):
     assert edge_topology(r.faces).valid_closed_manifold
 
 
+def test_the_last_frame_s_statistics_measure_it(box_result):
+    r = box_result
+    edges = np.unique(np.sort(r.faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
+    lengths = edge_lengths(r.vertices, edges)
+    shortest = np.full(len(r.vertices), np.inf)
+    np.minimum.at(shortest, edges.ravel(), np.repeat(lengths, 2))
+    assert r.stats["mean_nn_distance"][-1] == pytest.approx(shortest.mean(), rel=1e-9)
+    assert r.stats["min_angle"][-1] == pytest.approx(
+        quality.triangle_min_angles(r.vertices, r.faces).min(), abs=1e-9)
+
+
 def test_snapping_puts_at_most_one_vertex_on_a_point(box_result):
     taken = box_result.snapped_point[box_result.fixed]
     assert len(np.unique(taken)) == len(taken)
@@ -285,3 +296,29 @@ def test_once_the_step_cap_has_decayed_only_snaps_move_the_foil(monkeypatch):
     assert moved[near & ~snapping].max() <= 8 * cap
     far = ~near & ~snapping & ~sim.fixed
     assert far.any() and moved[far].max() > 8 * cap   # the foil between the points still smooths
+
+
+def test_the_kept_stiffness_decay_follows_the_snaps():
+    """``_edge_stiffness`` keeps the Appendix A decay for the state it saw; the forces must still
+    read the decay of their own positions and fixed vertices, also after a snap is let go."""
+    from foil_addon.core.model import forces
+    sim = FoilSimulation(clouds.paper_box().points, SMALL)
+
+    def same_as_fresh():
+        p, st, lvl = sim.resolved, sim.state, sim.level
+        rest = forces.rest_lengths(edge_lengths(st.x, lvl.topo.edges), p.rest_length_ratio,
+                                   p.tension_only)
+        fresh = p.stiffness * rest * forces.stiffness_decay(
+            st.x, lvl.topo, st.fixed, lvl.foil_spacing, p.distance_factor_strength,
+            sim.radius_of_effectiveness)
+        np.testing.assert_array_equal(sim._edge_stiffness(rest), fresh)
+        return rest
+
+    while not sim.state.fixed.any():
+        sim.step()
+        same_as_fresh()
+    rest = same_as_fresh()
+    before = sim._edge_stiffness(rest)
+    sim.state.let_go(sim.state.fixed.copy())       # in place: the same positions
+    same_as_fresh()
+    assert not np.array_equal(sim._edge_stiffness(rest), before)

@@ -31,8 +31,7 @@ def pressure_factor(x: np.ndarray, normals: np.ndarray, free: np.ndarray, neighb
         return factor
     # Within an edge of an obstacle the ramp is 0 whichever obstacle is nearest: the neighbour
     # lists answer that, and only the vertices they find nothing for need the full query.
-    gap = neighbours.query(x, ids, 1, edge)[0][:, 0]
-    far = np.flatnonzero(~np.isfinite(gap))
+    far = np.flatnonzero(~neighbours.any_within(x, ids, edge))
     if len(far) == 0:
         return factor
     ids = ids[far]

@@ -73,6 +73,23 @@ class NeighbourList:
         slack = self.complete[rows] - norms(y - self.origin[rows])
         return sq, ids, (slack >= bound) | (kth < slack)
 
+    def any_within(self, x: np.ndarray, rows: np.ndarray, bound: float) -> np.ndarray:
+        """(len(rows),) whether some point lies strictly within ``bound`` of ``x[rows]``: what
+        ``query(x, rows, 1, bound)`` finds finite. Each list's first entry (its nearest at the
+        build) is a witness checked with one gather; only the rows it does not vouch for are
+        queried (a foil resting on the cloud has a point within an edge nearly everywhere).
+        Test: test_neighbour_list.py::test_any_within_is_the_tree_s_answer."""
+        self._resize(len(x))
+        y = x[rows]
+        first = self.ids[rows, 0]
+        cx, cy, cz = self.coords
+        dx, dy, dz = cx[first] - y[:, 0], cy[first] - y[:, 1], cz[first] - y[:, 2]
+        near = dx * dx + dy * dy + dz * dz < bound * bound
+        rest = np.flatnonzero(~near)
+        if len(rest):
+            near[rest] = np.isfinite(self.query(x, rows[rest], 1, bound)[0][:, 0])
+        return near
+
     def query(self, x: np.ndarray, rows: np.ndarray, k: int,
               bound: float) -> tuple[np.ndarray, np.ndarray]:
         """(dist, idx), each (len(rows), k): the ``k`` nearest points within ``bound`` (strictly)

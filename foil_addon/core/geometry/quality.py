@@ -19,7 +19,8 @@ from .winding import winding_numbers, winding_numbers_exact
 __all__ = [
     "MeshTopology", "SurfaceDistance", "bbox_diagonal", "chamfer_hausdorff", "degenerate_faces",
     "edge_topology", "enclosure", "face_areas", "has_self_intersection", "intersecting_faces",
-    "point_mesh_distance", "sample_surface", "self_intersections", "triangle_min_angles",
+    "point_mesh_distance", "sample_surface", "self_intersections", "smallest_angle",
+    "triangle_min_angles",
     "unique_edges", "winding_numbers", "winding_numbers_exact",
 ]
 
@@ -35,6 +36,26 @@ def triangle_min_angles(V, F) -> np.ndarray:
     twice_area = norms(cross(to_next, to_prev))
     dot = np.einsum("fck,fck->fc", to_next, to_prev)
     return np.degrees(np.arctan2(twice_area, dot)).min(axis=1)
+
+
+def smallest_angle(V, F) -> float:
+    """The least interior angle over all faces, in degrees (0 with a degenerate face): the
+    angle opposite each face's shortest edge (law of sines), one arctan per face, for the
+    statistics of every recorded frame (test_quality.py::test_smallest_angle_of_a_mesh)."""
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
+    if len(F) == 0:
+        return float("nan")
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    ab, ac = b - a, c - a
+    bc = c - b
+    sq = [np.einsum("ij,ij->i", e, e) for e in (ab, ac, bc)]
+    shortest = np.minimum(np.minimum(sq[0], sq[1]), sq[2])
+    # At the corner opposite the shortest edge s, the other two edges p and q have the dot
+    # product (p^2 + q^2 - s^2) / 2: no cancellation, as s is the shortest.
+    along = 0.5 * (sq[0] + sq[1] + sq[2] - 2.0 * shortest)
+    angle = np.arctan2(norms(cross(ab, ac)), along)
+    return float(np.degrees(angle.min()))
 
 
 def degenerate_faces(V, F, rel_tol: float = 1e-12) -> np.ndarray:
