@@ -84,8 +84,7 @@ class TopologyChanges:
             if out is None:
                 break
             if before is None:
-                self.containment.survey(st.x)
-                before = self._outside()
+                before = self.containment.outside(st.x)
             topo = lvl.topo
             self._map_state(out.merge, out.kept)
             self._enter_topology(out.faces)     # surveys every point on the new faces

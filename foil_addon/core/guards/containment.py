@@ -239,6 +239,28 @@ class Containment:
         """``reduce`` (np.max or np.min) of per-vertex ``values`` over each vertex's two rings."""
         return reduce(reduce(values[self.ring], axis=1)[self.ring], axis=1)
 
+    def _may_reach(self, travel: np.ndarray, step: float) -> np.ndarray:
+        """(q,) the points the foil may have come within the allowance of since their last test,
+        had each vertex travelled ``travel`` in all and the foil's largest move this step been
+        ``step``; every other point is still deeper than the allowance."""
+        near = self.depth - (self._near(travel, np.max)[self.nearest] - self.stamp) <= self.allowance
+        swept = self.sweep + step - self.sweep_stamp
+        return near | ((self.depth > self.deep) & (self.depth - swept <= self.allowance))
+
+    def outside(self, x: np.ndarray) -> int:
+        """How many points a survey of the foil ``x`` (the one the records follow) would find
+        outside it beyond the allowance, testing only those that may be: the lost ones and those
+        the foil may have come near. The records are left as they were. Test:
+        test_containment.py::test_the_outside_count_is_a_survey_s."""
+        ids = np.flatnonzero(self.lost | self._may_reach(self.travel, 0.0))
+        kept = self.nearest[ids]
+        depth = self._test(x, ids).depth
+        out = np.flatnonzero(depth < -LOST_ALLOWANCES * self.allowance)
+        if len(out):
+            depth[out] = self._recheck(x, ids[out]).depth
+        self.nearest[ids] = kept
+        return int(np.count_nonzero(depth < -self.allowance))
+
     def survey(self, x: np.ndarray) -> None:
         """Test every point against the foil ``x`` (at the start of each level and after a rollback).
 
@@ -358,10 +380,7 @@ class Containment:
         self.undone = False
         if changed is None:
             step = norms(x - x_old)
-            proposed = self._near(self.travel + step, np.max)
-            near = self.depth - (proposed[self.nearest] - self.stamp) <= self.allowance
-            swept = self.sweep + float(step.max(initial=0.0)) - self.sweep_stamp
-            near |= (self.depth > self.deep) & (self.depth - swept <= self.allowance)
+            near = self._may_reach(self.travel + step, float(step.max(initial=0.0)))
         else:
             near = self._reach(changed, np.any)[self.nearest]
         due = np.flatnonzero(near & ~self.lost & ~skip)
