@@ -46,12 +46,14 @@ def close_face_pairs(x: np.ndarray, topo: Topology, around: np.ndarray, radius: 
     m = np.int64(len(topo.faces))
     key = np.unique(np.minimum(fa, fb).astype(np.int64) * m + np.maximum(fa, fb))
     f, g = key // m, key % m
-    corners = [x[topo.faces[:, k]] for k in range(3)]
-    if x_old is not None:
-        corners += [x_old[topo.faces[:, k]] for k in range(3)]
-    lo, hi = np.minimum.reduce(corners) - gap, np.maximum.reduce(corners) + gap
-    overlap = ((lo[f] <= hi[g]) & (lo[g] <= hi[f])).all(axis=1)
-    return np.stack([f[overlap], g[overlap]], axis=1)
+    # One axis at a time, on contiguous coordinates, each on the pairs the axes before left.
+    for axis in range(3):
+        coords = [x[:, axis]] + ([] if x_old is None else [x_old[:, axis]])
+        corners = [c[topo.faces[:, k]] for c in coords for k in range(3)]
+        lo, hi = np.minimum.reduce(corners) - gap, np.maximum.reduce(corners) + gap
+        overlap = (lo[f] <= hi[g]) & (lo[g] <= hi[f])
+        f, g = f[overlap], g[overlap]
+    return np.stack([f, g], axis=1)
 
 
 def crossing_guard(x_old: np.ndarray, x: np.ndarray, topo: Topology, around: np.ndarray,
