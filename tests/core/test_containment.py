@@ -296,3 +296,24 @@ def test_narrow_and_ordinary_fans_give_the_same_depths_in_one_pass_or_two(monkey
         found.append(guard._depths(x, points, starts))
     assert np.array_equal(found[0].depth, found[1].depth)
     assert np.array_equal(found[0].face, found[1].face)
+
+
+def test_point_tests_in_slices_on_threads_are_the_same(monkeypatch):
+    """A large batch of point tests runs in slices, one per thread: each point's test reads only
+    its own row, so the depths and faces are those of one pass, to the last bit."""
+    from foil_addon.core.geometry import parallel
+    x, topo, around, q = _bumpy_sphere_and_points(0.04, 3, 3000, 0.8, 1.0)
+    guard = Containment(q, allowance=1e-4)
+    guard.enter_level(topo, around, x)
+    monkeypatch.setattr(parallel, "QUERY_WORKERS", 1)
+    one = guard._test(x, np.arange(len(q)))
+    monkeypatch.setattr(parallel, "QUERY_WORKERS", 3)
+    monkeypatch.setattr(parallel, "BATCH_FROM", 1000)
+    slices = []
+    real = parallel.in_slices
+    monkeypatch.setattr(parallel, "in_slices",
+                        lambda fn, n: slices.append(len(found := real(fn, n))) or found)
+    three = guard._test(x, np.arange(len(q)))
+    assert slices == [3]
+    np.testing.assert_array_equal(three.depth, one.depth)
+    np.testing.assert_array_equal(three.face, one.face)

@@ -292,19 +292,29 @@ class Containment:
         return found
 
     def _depths(self, x, points, starts):
-        """``signed_depths`` from the vertices ``starts``: over their fans, or over ``wide_fans``
-        where a start's fan is narrow (only those points pay for the wider search). Few points
-        are searched in one pass over both tables (padding the fans to the wide width costs
-        less than a second pass's calls), many in two; the same results either way."""
+        """``signed_depths`` from the vertices ``starts``, in slices on several threads for a
+        large batch (``parallel.in_slices``), sharing the faces' frames."""
+        frames = FaceFrames(x, self.level[0].faces)
+        found = parallel.in_slices(
+            lambda rows: self._depths_from(x, points[rows], starts[rows], frames), len(points))
+        if len(found) == 1:
+            return found[0]
+        return Depths(np.concatenate([f.depth for f in found]),
+                      np.concatenate([f.face for f in found]))
+
+    def _depths_from(self, x, points, starts, frames):
+        """``signed_depths`` over the starts' fans, or over ``wide_fans`` where a start's fan is
+        narrow (only those points pay for the wider search). Few points are searched in one pass
+        over both tables (padding the fans to the wide width costs less than a second pass's
+        calls), many in two; the same results either way."""
         narrow = self.narrow[starts]
         if not narrow.any():
-            return signed_depths(x, *self.level, points, starts)
+            return signed_depths(x, *self.level, points, starts, frames=frames)
         pad = self.candidates.shape[1] - self.level[1].shape[1]
         if len(points) * pad <= ONE_PASS_PADDING:
-            return signed_depths(x, *self.level, points, starts, self.tables,
+            return signed_depths(x, *self.level, points, starts, self.tables, frames,
                                  table_row=np.where(narrow, len(self.narrow), 0))
         depth, face = np.empty(len(points)), np.empty(len(points), dtype=np.int64)
-        frames = FaceFrames(x, self.level[0].faces)      # one for both searches
         for rows, candidates in ((~narrow, None), (narrow, self.candidates)):
             found = signed_depths(x, *self.level, points[rows], starts[rows], candidates, frames)
             depth[rows], face[rows] = found
