@@ -375,6 +375,22 @@ def test_chunked_broad_phase_finds_the_same_pairs(monkeypatch):
     monkeypatch.setattr(intersect, "_BROAD_CAP", 500)
     assert np.array_equal(self_intersections(V, F), whole)
     assert len(whole) > 20 and np.isin(len(F) - 1, whole)
+    monkeypatch.setattr(intersect, "_CHUNK", 7)          # exact tests in batches of 7 pairs
+    assert np.array_equal(self_intersections(V, F), whole)
+
+
+def test_candidate_chunks_are_tested_in_even_batches():
+    from foil_addon.core.geometry.intersect import _batches
+    rng = np.random.default_rng(8)
+    for _ in range(100):
+        chunks = [rng.integers(0, 99, (int(rng.integers(0, 30)), 2))
+                  for _ in range(int(rng.integers(0, 8)))]
+        size = int(rng.integers(1, 20))
+        out = list(_batches(iter(chunks), size))
+        every = np.concatenate(chunks) if chunks else np.zeros((0, 2), dtype=np.int64)
+        got = np.concatenate(out) if out else np.zeros((0, 2), dtype=np.int64)
+        assert np.array_equal(got, every)                # all of them, in order
+        assert all(len(b) == size for b in out[:-1]) and all(len(b) > 0 for b in out)
 
 
 def test_frame_tests_walk_a_crowded_frame_in_bounded_pieces(monkeypatch):

@@ -207,19 +207,35 @@ def self_intersections(V, F, max_pairs: int | None = None) -> np.ndarray:
     ok = ~degenerate_by_sign(V, F)
     found = [np.zeros((0, 2), dtype=np.int64)]
     total = 0
-    for pairs in candidate_chunks(V, F, np.flatnonzero(ok)):
-        for s in range(0, len(pairs), _CHUNK):
-            chunk = pairs[s:s + _CHUNK]
-            hit = chunk[pairs_intersect(V, F, chunk)]
-            found.append(hit)
-            total += len(hit)
-            if max_pairs is not None and total >= max_pairs:
-                break
+    for chunk in _batches(candidate_chunks(V, F, np.flatnonzero(ok)), _CHUNK):
+        hit = chunk[pairs_intersect(V, F, chunk)]
+        found.append(hit)
+        total += len(hit)
         if max_pairs is not None and total >= max_pairs:
             break
     out = np.concatenate(found)
     out = out[np.lexsort((out[:, 1], out[:, 0]))]
     return out[:max_pairs] if max_pairs is not None else out
+
+
+def _batches(chunks, size: int):
+    """The pairs of ``chunks`` in batches of ``size`` (the last one smaller): the broad phase
+    yields a chunk per pair of box-size groups, often a few thousand pairs, and each exact test
+    costs a hundred NumPy calls however few pairs it takes.
+    Test: test_quality.py::test_candidate_chunks_are_tested_in_even_batches."""
+    pending, count = [], 0
+    for pairs in chunks:
+        for s in range(0, len(pairs), size):
+            piece = pairs[s:s + size]
+            pending.append(piece)
+            count += len(piece)
+            if count >= size:
+                batch = np.concatenate(pending)
+                yield batch[:size]
+                pending, count = ([batch[size:]], len(batch) - size) if len(batch) > size \
+                    else ([], 0)
+    if count:
+        yield np.concatenate(pending)
 
 
 def has_self_intersection(V, F) -> bool:
