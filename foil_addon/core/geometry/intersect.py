@@ -297,11 +297,13 @@ def _shares_corner(F, i, j) -> np.ndarray:
     return out
 
 
-def _hits(V, F, faces, rows, others, hit) -> None:
-    """Mark (in place) ``hit[rows]`` where face ``faces[rows]`` meets face ``others`` (exact)."""
-    for s in range(0, len(rows), _CHUNK):
-        pairs = np.stack([faces[rows[s:s + _CHUNK]], others[s:s + _CHUNK]], axis=1)
-        hit[rows[s:s + _CHUNK][pairs_intersect(V, F, pairs)]] = True
+def _hits(V, F, faces, which, offsets, others, rows, hit) -> None:
+    """Mark (in place) ``hit[rows[which]]`` where face ``faces[which] + offsets`` of the mesh
+    (V, F) meets face ``others`` (exact)."""
+    for s in range(0, len(which), _CHUNK):
+        part = which[s:s + _CHUNK]
+        pairs = np.stack([faces[part] + offsets[s:s + _CHUNK], others[s:s + _CHUNK]], axis=1)
+        hit[rows[part[pairs_intersect(V, F, pairs)]]] = True
 
 
 def crossing_faces(V, F, faces: np.ndarray, apart: bool = False,
@@ -322,8 +324,10 @@ def crossing_faces_in_frames(frames: Iterable[np.ndarray], F, faces: np.ndarray,
     intersect some other face in at least one of them.
 
     Consecutive frames of a motion differ little, so the boxes are searched once per ``window``
-    frames, swept over them; each frame then tests only those candidates whose boxes overlap in
-    it, and a face found crossing is not tested again."""
+    frames, swept over them; each frame then keeps only those candidates whose boxes overlap in
+    it, and the window's frames are tested as one mesh of copies, in one exact test (a test per
+    frame took a hundred NumPy calls for a few pairs each). A face found crossing is not tested
+    in later windows (test_quality.py::test_crossing_faces_in_frames_is_every_frame_tested_alone)."""
     F = np.asarray(F, dtype=np.int64)
     faces = np.asarray(faces, dtype=np.int64)
     hit = np.zeros(len(faces), dtype=bool)
@@ -335,8 +339,19 @@ def crossing_faces_in_frames(frames: Iterable[np.ndarray], F, faces: np.ndarray,
         boxes = [face_boxes(V, F) for V in batch]
         swept_lo = np.minimum.reduce([lo for lo, _ in boxes])
         swept_hi = np.maximum.reduce([hi for _, hi in boxes])
+        stacked = batch[0] if len(batch) == 1 else np.concatenate(batch)
+        copies = F if len(batch) == 1 else \
+            (F[None] + (np.arange(len(batch)) * len(batch[0]))[:, None, None]).reshape(-1, 3)
         for rows, near in _box_candidates(swept_lo, swept_hi, F, faces, apart, others):
-            for V, (lo, hi) in zip(batch, boxes):
-                keep = ~hit[rows] & _boxes_overlap(lo, hi, faces[rows], near)
-                _hits(V, F, faces, rows[keep], near[keep], hit)
+            live = ~hit[rows]
+            rows, near = rows[live], near[live]
+            frame_rows, frame_near = [], []
+            for k, (lo, hi) in enumerate(boxes):
+                keep = np.flatnonzero(_boxes_overlap(lo, hi, faces[rows], near))
+                frame_rows.append(keep)
+                frame_near.append(near[keep] + k * len(F))
+            offsets = np.repeat(np.arange(len(batch)) * len(F), [len(r) for r in frame_rows])
+            which = np.concatenate(frame_rows)
+            _hits(stacked, copies, faces[rows], which, offsets,
+                  np.concatenate(frame_near), rows, hit)
     return hit
