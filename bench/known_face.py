@@ -47,7 +47,8 @@ def _judge(guard, x, ids, known, found, name, candidates):
     from foil_addon.core.geometry import parallel
     from foil_addon.core.geometry.vectors import dot
     from foil_addon.core.geometry.winding import winding_numbers_exact
-    from foil_addon.core.guards.containment import SHEET_CANDIDATES, feature_normals
+    from foil_addon.core.guards.containment import SHEET_CANDIDATES
+    from foil_addon.core.guards.depths import feature_normals
     topo, around, face_edges, edge_faces = guard.level
     p = guard.points[ids]
     closest, feature, face = _closest_of(x, topo.faces, p, candidates)
@@ -73,7 +74,7 @@ def _judge(guard, x, ids, known, found, name, candidates):
 
 
 def install():
-    from foil_addon.core.guards import containment
+    from foil_addon.core.guards import containment, depths
     full_test = containment.Containment._test
 
     def test(self, x, ids, folded=None):
@@ -85,7 +86,7 @@ def install():
         COUNTS["point tests"] += len(ids)
         COUNTS["point tests with a known face"] += int(have.sum())
         if have.any():
-            sub = containment.Depths(found.depth[have], found.face[have])
+            sub = depths.Depths(found.depth[have], found.face[have])
             face_edges, edge_faces = self.level[2], self.level[3]
             f = known[have]
             pair = edge_faces[face_edges[f]]                               # (q, 3, 2)

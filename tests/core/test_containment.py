@@ -9,7 +9,8 @@ from foil_addon.core import wrap, FoilParams
 from foil_addon.core.geometry.closest import closest_on_triangles, squared_distances
 from foil_addon.core.geometry.mesh import vertex_faces
 from foil_addon.core.geometry.vectors import dot
-from foil_addon.core.guards.containment import Containment, signed_depths
+from foil_addon.core.guards.containment import Containment
+from foil_addon.core.guards.depths import signed_depths
 from foil_addon.core.geometry.distance import point_mesh_distance, point_triangle_sq
 from foil_addon.core.geometry.mesh import Topology, edge_face_pairs, face_edge_index
 from foil_addon.core.model.sphere import initial_foil
@@ -262,7 +263,7 @@ def test_a_point_nearest_a_split_midpoint_is_judged_against_the_next_vertex_too(
     around that vertex alone read the point 3.6e-3 inside, while it is 1.1e-3 outside, and the
     guard let it go; the faces across a narrow fan's rim are now searched as well."""
     from pathlib import Path
-    from foil_addon.core.guards import containment
+    from foil_addon.core.guards import depths as depths_module
     data = np.load(Path(__file__).parent / "data" / "narrow_fan.npz")
     x, faces, point = data["x"], data["faces"].astype(np.int64), data["point"][None]
     topo = Topology.from_faces(faces, len(x))
@@ -276,7 +277,7 @@ def test_a_point_nearest_a_split_midpoint_is_judged_against_the_next_vertex_too(
         return guard.depth[0]
 
     assert depth() == pytest.approx(-exact, rel=1e-9)
-    monkeypatch.setattr(containment, "NARROW_FAN", 5)   # the rule before: a five-face fan alone
+    monkeypatch.setattr(depths_module, "NARROW_FAN", 5)   # the rule before: a five-face fan alone
     assert depth() > 3e-3
 
 
@@ -310,9 +311,9 @@ def test_point_tests_in_slices_on_threads_are_the_same(monkeypatch):
     monkeypatch.setattr(parallel, "QUERY_WORKERS", 3)
     monkeypatch.setattr(parallel, "BATCH_FROM", 1000)
     slices = []
-    real = parallel.in_slices
-    monkeypatch.setattr(parallel, "in_slices",
-                        lambda fn, n: slices.append(len(found := real(fn, n))) or found)
+    real = parallel.run
+    monkeypatch.setattr(parallel, "run",
+                        lambda fn, parts: slices.append(len(parts)) or real(fn, parts))
     three = guard._test(x, np.arange(len(q)))
     assert slices == [3]
     np.testing.assert_array_equal(three.depth, one.depth)

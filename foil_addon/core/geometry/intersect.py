@@ -327,7 +327,8 @@ def crossing_faces_in_frames(frames: Iterable[np.ndarray], F, faces: np.ndarray,
     frames, swept over them; each frame then keeps only those candidates whose boxes overlap in
     it, and the window's frames are tested as one mesh of copies, in one exact test (a test per
     frame took a hundred NumPy calls for a few pairs each). A face found crossing is not tested
-    in later windows (test_quality.py::test_crossing_faces_in_frames_is_every_frame_tested_alone)."""
+    in later windows.
+    Test: test_quality.py::test_crossing_faces_in_frames_is_every_frame_tested_alone."""
     F = np.asarray(F, dtype=np.int64)
     faces = np.asarray(faces, dtype=np.int64)
     hit = np.zeros(len(faces), dtype=bool)

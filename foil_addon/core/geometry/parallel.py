@@ -32,16 +32,22 @@ def threads() -> int:
     return (os.cpu_count() or 1) if QUERY_WORKERS < 0 else max(QUERY_WORKERS, 1)
 
 
-def in_slices(fn, n: int) -> list:
-    """``fn(rows)`` for slices of ``range(n)`` that together cover it in order: one slice below
-    BATCH_FROM or on one thread, else one per thread, run at once."""
+def slices(n: int) -> list[np.ndarray]:
+    """``range(n)`` in order, in one slice below BATCH_FROM or on one thread, else in one slice
+    per thread."""
     count = threads() if n >= BATCH_FROM else 1
-    if count <= 1:
-        return [fn(np.arange(n))]
+    return [np.arange(n)] if count <= 1 else np.array_split(np.arange(n), count)
+
+
+def run(fn, parts: list) -> list:
+    """``fn(part)`` for each of ``slices``' parts, at once on the threads if there are several
+    (``fn`` must not call ``run`` itself: the threads would wait on each other)."""
+    if len(parts) <= 1:
+        return [fn(part) for part in parts]
     if not _POOL:
         _POOL.append(ThreadPoolExecutor(max_workers=os.cpu_count() or 1,
                                         thread_name_prefix="foil-batch"))
-    return list(_POOL[0].map(fn, np.array_split(np.arange(n), count)))
+    return list(_POOL[0].map(fn, parts))
 
 
 def step_tree(x) -> cKDTree:

@@ -7,32 +7,28 @@ against the moved foil, and where a point that was inside would end outside, the
 face it would leave through keep their old positions (a few rounds, then the whole step is undone).
 The state before the step enclosed the point, so this always terminates with every point inside.
 
-Inside or outside comes from the signed distance to the closest feature of the faces around the
-point's nearest foil vertex, signed with that feature's angle-weighted pseudo-normal (Baerentzen
-and Aanaes 2005), exact for a closed manifold mesh when the closest face is among those. Where
-another sheet of foil is about as near (a vertex hardly farther that is not a neighbour), the faces
-around it are searched too. Points deeper than the foil has moved since their last test cannot
-have left and are not tested again.
+Inside or outside comes from ``depths.signed_depths`` (the signed distance to the closest feature
+of the faces around the point's nearest foil vertex). Where another sheet of foil is about as near
+(a vertex hardly farther that is not a neighbour), the faces around it are searched too. Points
+deeper than the foil has moved since their last test cannot have left and are not tested again.
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import numpy as np
 
 from ..geometry import parallel
+from ..geometry.closest import FaceFrames
 from ..geometry.distance import point_mesh_distance
-from ..geometry.mesh import (Topology, edge_face_pairs, edge_lengths, face_edge_index, face_normals_areas,
-                   row_table, vertex_normals)
-from ..geometry.closest import (A, AB, AC, E, F, G, INV, FaceFrames, regions, closest_on_triangles,
-                                dot3, squared_distances)
-from ..geometry.vectors import cross, dot, norms
+from ..geometry.mesh import (Topology, edge_face_pairs, edge_lengths, face_edge_index,
+                             face_normals_areas, row_table, vertex_normals)
+from ..geometry.vectors import dot, norms
+from . import depths
+from .depths import Depths, signed_depths, wide_fans
 
 GUARD_ROUNDS = 5    # stages of putting faces back (per point) before the whole step is undone
 MAX_GUARD_ROUNDS = 10  # rounds of tests in one guard, whatever the stages
 LOST_ALLOWANCES = 10 # a survey gives up on points farther outside than this many allowances
-WALK_STEPS = 3      # moves of a point's candidate faces towards a closer rim feature
 DEEP_EDGES = 2.0    # deeper than this many foil edges, any part of the foil may reach a point
 GIVE_UP = 3         # whole steps undone in a row before the points to blame are let go
 SHEET_CANDIDATES = 6   # nearest foil vertices looked at for a second sheet (a foil has >= 12)
@@ -40,138 +36,6 @@ SHEET_SLACK = 0.5      # foil edges: how much farther than the nearest a second 
 FOLDED_FAN_COS = 0.3   # a vertex with a face this far off its normal (~73 degrees) folds over
 ONE_PASS_PADDING = 6000  # padded candidate slots a one-pass search of narrow and ordinary fans
                          # may add (~50 ns each) before a second pass's ~100 calls cost less
-NARROW_FAN = 6         # a vertex with fewer faces (a split's midpoint) is searched with the faces
-                       # across its fan's rim too
-
-
-def _unit(v: np.ndarray) -> np.ndarray:
-    return v / np.maximum(norms(v), 1e-300)[..., None]
-
-
-def _vertex_pseudo_normals(x, faces, around, v):
-    """Angle-weighted normals (u, 3) of vertices ``v`` (u,) from the faces around each."""
-    valid = around[v] >= 0
-    F = faces[np.where(valid, around[v], 0)]                    # (u, d, 3)
-    k = np.argmax(F == v[:, None, None], axis=2)                # v's corner in each face
-    a, b, c = (np.take_along_axis(F, ((k + s) % 3)[..., None], axis=2)[..., 0] for s in range(3))
-    u, w = x[b] - x[a], x[c] - x[a]
-    n = cross(u, w)
-    angle = np.where(valid, np.arctan2(norms(n), dot(u, w)), 0.0)
-    return (angle[..., None] * _unit(n)).sum(axis=1)
-
-
-def feature_normals(x, topo, around, face_edges, edge_faces, f, feature, corners):
-    """Pseudo-normals (q, 3) of the features points are closest to, and of no others: face ``f``
-    (feature 0), its corner (1-3: angle-weighted over the faces around it) or its edge (4-6: the
-    sum of the two faces' normals). ``corners`` = topo.faces[f]."""
-    out = face_normals_areas(x, corners)[0]
-    rows = np.flatnonzero((feature >= 1) & (feature <= 3))
-    if len(rows):
-        v, inverse = np.unique(corners[rows, feature[rows] - 1], return_inverse=True)
-        out[rows] = _vertex_pseudo_normals(x, topo.faces, around, v)[inverse]
-    rows = np.flatnonzero(feature >= 4)
-    if len(rows):
-        pair = topo.faces[edge_faces[face_edges[f[rows], feature[rows] - 4]]]   # (r, 2, 3)
-        out[rows] = face_normals_areas(x, pair.reshape(-1, 3))[0].reshape(-1, 2, 3).sum(axis=1)
-    return out
-
-
-def _edge_has(corners, feature, v):
-    """Whether the edge feature (4/5/6: ab/bc/ca) of each face has vertex ``v``."""
-    k = np.clip(feature - 4, 0, 2)
-    rows = np.arange(len(corners))
-    return (corners[rows, k] == v) | (corners[rows, (k + 1) % 3] == v)
-
-
-class Depths(NamedTuple):
-    depth: np.ndarray      # (q,) signed distance to the foil, positive inside
-    face: np.ndarray       # (q,) the closest face
-
-
-def _closest_around(frames, around, points, nearest):
-    """Closest point, feature code and face among the faces around each point's ``nearest``.
-
-    The squared distance to every candidate comes from dot products alone; the feature and the
-    closest point are built for the chosen face only."""
-    cand = around[nearest]                                           # (q, d), -1 padded
-    valid = cand >= 0
-    faces = np.where(valid, cand, 0)
-    rows, _, d1, d2, pp = frames.around(points, faces)
-    sq = squared_distances(pp, d1, d2, rows[E], rows[F], rows[G], rows[INV])
-    sq[~valid | np.isnan(sq)] = np.inf
-    pick = np.argmin(sq, axis=1)
-    q = np.arange(len(cand))
-    face = faces[q, pick]
-    chosen = frames.rows[:, face]
-    feature, wb, wc = regions(d1[q, pick], d2[q, pick], chosen[E], chosen[F], chosen[G])
-    closest = (chosen[A] + wb * chosen[AB] + wc * chosen[AC]).T
-    return closest, feature, face
-
-
-def wide_fans(topo: Topology, around: np.ndarray, face_edges: np.ndarray,
-              edge_faces: np.ndarray) -> np.ndarray:
-    """(n, d) candidate faces of each vertex for ``signed_depths``: its fan, -1 padded, and for a
-    vertex with fewer than NARROW_FAN faces also the face across each rim edge of its fan.
-
-    A narrow fan (the midpoint of a split edge has four faces) covers little around its vertex,
-    and a point whose nearest vertex it is can be closest to a face just beyond it while the fan's
-    closest feature lies inside one of its faces, where no walk starts: a 2k Suzanne, a noisy 2k
-    bunny and a sparse hostile cloud each let a point out that way once edges were split."""
-    narrow = np.flatnonzero(topo.degree < NARROW_FAN)
-    width = max(around.shape[1], 2 * (NARROW_FAN - 1))
-    table = np.full((len(around), width), -1, dtype=np.int64)
-    table[:, :around.shape[1]] = around
-    if len(narrow) == 0:
-        return table
-    fan = around[narrow]
-    valid = fan >= 0
-    f = np.where(valid, fan, 0)
-    corner = np.argmax(topo.faces[f] == narrow[:, None, None], axis=2)
-    rim = np.take_along_axis(face_edges[f], ((corner + 1) % 3)[..., None], axis=2)[..., 0]
-    pair = edge_faces[rim]
-    across = np.where(valid, np.where(pair[..., 0] == f, pair[..., 1], pair[..., 0]), -1)
-    rows = np.concatenate([fan, across], axis=1)
-    rows = np.take_along_axis(rows, np.argsort(rows < 0, axis=1, kind="stable"), axis=1)
-    table[narrow, :min(width, rows.shape[1])] = rows[:, :width]
-    return table
-
-
-def signed_depths(x, topo, around, face_edges, edge_faces, points, nearest,
-                  candidates=None, frames=None, table_row=None) -> Depths:
-    """Signed distances of ``points`` to the foil, and the face each is closest to.
-
-    ``nearest`` is each point's nearest foil vertex: the faces around it (``candidates``, by
-    default ``around``; ``wide_fans`` for the guard) are the candidates. Where
-    the closest feature found is on the far rim of those faces (a corner or edge away from the
-    vertex), a face beyond it may be closer, and the sign could be wrong: the search moves on to
-    the faces around that feature's corner nearest to the point (WALK_STEPS times at most).
-    ``face_edges`` and ``edge_faces`` are ``mesh.face_edge_index`` and ``mesh.edge_face_pairs``;
-    ``frames``: ``FaceFrames(x, topo.faces)``, if the caller has it. ``table_row``: with a
-    ``candidates`` table of several blocks of n rows, each point's offset into it (its block),
-    so that points searched over different tables share one pass.
-    """
-    frames = FaceFrames(x, topo.faces) if frames is None else frames
-    candidates = around if candidates is None else candidates
-    offset = 0 if table_row is None else table_row
-    closest, feat, f = _closest_around(frames, candidates, points, nearest + offset)
-    at = np.array(nearest, dtype=np.int64, copy=True)
-    for _ in range(WALK_STEPS):
-        corners = topo.faces[f]
-        at_corner = corners[np.arange(len(f)), np.clip(feat - 1, 0, 2)] == at
-        touches = np.where(feat == 0, True,
-                           np.where(feat <= 3, at_corner, _edge_has(corners, feat, at)))
-        rim = np.flatnonzero(~touches)
-        if len(rim) == 0:
-            break
-        gaps = norms(x[corners[rim]] - points[rim, None, :])
-        at[rim] = corners[rim, np.argmin(gaps, axis=1)]
-        closest[rim], feat[rim], f[rim] = _closest_around(
-            frames, candidates, points[rim], at[rim] + (0 if table_row is None else offset[rim]))
-    normal = feature_normals(x, topo, around, face_edges, edge_faces, f, feat, topo.faces[f])
-    gap = points - closest
-    d = norms(gap)
-    sign = np.where(dot(gap, normal) > 0, -1.0, 1.0)
-    return Depths(sign * d, f)
 
 
 def neighbour_table(topo: Topology) -> np.ndarray:
@@ -222,7 +86,7 @@ class Containment:
         fans = np.full_like(self.candidates, -1)
         fans[:, :around.shape[1]] = around
         self.tables = np.concatenate([fans, self.candidates])
-        self.narrow = topo.degree < NARROW_FAN
+        self.narrow = topo.degree < depths.NARROW_FAN
         self.ring = neighbour_table(topo)
         self.travel = np.zeros(topo.n_vertices)
         self.edge = float(edge_lengths(x, topo.edges).mean())
@@ -243,7 +107,8 @@ class Containment:
         """(q,) the points the foil may have come within the allowance of since their last test,
         had each vertex travelled ``travel`` in all and the foil's largest move this step been
         ``step``; every other point is still deeper than the allowance."""
-        near = self.depth - (self._near(travel, np.max)[self.nearest] - self.stamp) <= self.allowance
+        reach = self._near(travel, np.max)[self.nearest] - self.stamp
+        near = self.depth - reach <= self.allowance
         swept = self.sweep + step - self.sweep_stamp
         return near | ((self.depth > self.deep) & (self.depth - swept <= self.allowance))
 
@@ -291,22 +156,13 @@ class Containment:
         self.nearest[ids] = start
         return found
 
-    def _depths(self, x, points, starts):
-        """``signed_depths`` from the vertices ``starts``, in slices on several threads for a
-        large batch (``parallel.in_slices``), sharing the faces' frames."""
-        frames = FaceFrames(x, self.level[0].faces)
-        found = parallel.in_slices(
-            lambda rows: self._depths_from(x, points[rows], starts[rows], frames), len(points))
-        if len(found) == 1:
-            return found[0]
-        return Depths(np.concatenate([f.depth for f in found]),
-                      np.concatenate([f.face for f in found]))
-
-    def _depths_from(self, x, points, starts, frames):
-        """``signed_depths`` over the starts' fans, or over ``wide_fans`` where a start's fan is
-        narrow (only those points pay for the wider search). Few points are searched in one pass
-        over both tables (padding the fans to the wide width costs less than a second pass's
-        calls), many in two; the same results either way."""
+    def _depths(self, x, points, starts, frames=None):
+        """``signed_depths`` from the vertices ``starts``: over their fans, or over ``wide_fans``
+        where a start's fan is narrow (only those points pay for the wider search). Few points
+        are searched in one pass over both tables (padding the fans to the wide width costs
+        less than a second pass's calls), many in two; the same results either way.
+        ``frames``: ``FaceFrames(x, faces)``, if the caller has it."""
+        frames = FaceFrames(x, self.level[0].faces) if frames is None else frames
         narrow = self.narrow[starts]
         if not narrow.any():
             return signed_depths(x, *self.level, points, starts, frames=frames)
@@ -330,21 +186,33 @@ class Containment:
         searched too where one is about as near (``_second_sheet``); the closer feature decides.
         """
         p = self.points[ids]
-        gap, near = parallel.step_tree(x).query(p, k=SHEET_CANDIDATES,
-                                                workers=parallel.workers(len(p)))
-        v = near[:, 0]
+        tree = parallel.step_tree(x)
         folded = self._folded_fans(x) if folded is None else folded
+        frames = FaceFrames(x, self.level[0].faces)
+        # A large batch in slices on several threads (each point's test reads only its row, so
+        # the results are the same to the last bit); the queries then take one thread each.
+        parts = parallel.slices(len(p))
+        workers = parallel.workers(len(p)) if len(parts) == 1 else 1
+        found = parallel.run(
+            lambda rows: self._test_rows(x, p[rows], tree, folded, frames, workers), parts)
+        depth, face, v = (np.concatenate(column) for column in zip(*found))
+        self.nearest[ids] = v
+        return Depths(depth, face)
+
+    def _test_rows(self, x, p, tree, folded, frames, workers):
+        """``_test`` of the points ``p``: their depths, closest faces and nearest vertices."""
+        gap, near = tree.query(p, k=SHEET_CANDIDATES, workers=workers)
+        v = near[:, 0]
         rows, second = self._second_sheet(v, gap, near, folded)
         found = self._depths(x, np.concatenate([p, p[rows]]),
-                             np.concatenate([v, second]))    # one pass for both sheets
-        n = len(ids)
+                             np.concatenate([v, second]), frames)    # one pass for both sheets
+        n = len(p)
         depth, face = found.depth[:n], found.face[:n]
         closer = np.abs(found.depth[n:]) < np.abs(depth[rows])
         take = rows[closer]
         depth[take], face[take] = found.depth[n:][closer], found.face[n:][closer]
         v[take] = second[closer]
-        self.nearest[ids] = v
-        return Depths(depth, face)
+        return depth, face, v
 
     def _second_sheet(self, v, gap, near, folded):
         """Points whose nearest vertices include one of another sheet, and that vertex.
