@@ -9,6 +9,7 @@ walks through it.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -116,7 +117,7 @@ class FoilSimulation(TopologyChanges, Reporting):
         self._checkpoint: FoilState | None = None
         self._float32: tuple[int, float32.Float32Check] | None = None   # (iteration, verdict)
         self._floating_level = False
-        self._decay = None          # (state, fixed, decay) of the last ``_edge_stiffness``
+        self._decay = None          # what the last ``_edge_stiffness`` computed, and for what
         self._enter_level(faces)
         self._validate()
         self._record(force=True)
@@ -425,15 +426,15 @@ class FoilSimulation(TopologyChanges, Reporting):
         next step's forces read the same positions (a k-d tree over the fixed vertices each).
         Test: test_wrap.py::test_the_kept_stiffness_decay_follows_the_snaps."""
         p, st, lvl = self.resolved, self.state, self.level
-        key = (st.x, lvl.topo, lvl.foil_spacing)
-        cached = self._decay
-        if (cached is None or any(a is not b for a, b in zip(cached[0], key))
-                or not np.array_equal(cached[1], st.fixed)):
+        cached = self._decay       # weak references: a state moved on is not kept alive for it
+        if (cached is None or cached[0]() is not st.x or cached[1]() is not lvl.topo
+                or cached[2] != lvl.foil_spacing or not np.array_equal(cached[3], st.fixed)):
             decay = forces.stiffness_decay(st.x, lvl.topo, st.fixed, lvl.foil_spacing,
                                            p.distance_factor_strength,
                                            self.radius_of_effectiveness)
-            cached = self._decay = (key, st.fixed.copy(), decay)
-        return p.stiffness * rest * cached[2]
+            cached = self._decay = (weakref.ref(st.x), weakref.ref(lvl.topo), lvl.foil_spacing,
+                                    st.fixed.copy(), decay)
+        return p.stiffness * rest * cached[4]
 
     @property
     def radius_of_effectiveness(self) -> float:

@@ -192,10 +192,12 @@ class Containment:
         # A large batch in slices on several threads (each point's test reads only its row, so
         # the results are the same to the last bit); the queries then take one thread each.
         parts = parallel.slices(len(p))
-        workers = parallel.workers(len(p)) if len(parts) == 1 else 1
-        found = parallel.run(
-            lambda rows: self._test_rows(x, p[rows], tree, folded, frames, workers), parts)
-        depth, face, v = (np.concatenate(column) for column in zip(*found))
+        if len(parts) == 1:
+            depth, face, v = self._test_rows(x, p, tree, folded, frames, parallel.workers(len(p)))
+        else:
+            found = parallel.run(lambda rows: self._test_rows(x, p[rows], tree, folded, frames, 1),
+                                 parts)
+            depth, face, v = (np.concatenate(column) for column in zip(*found))
         self.nearest[ids] = v
         return Depths(depth, face)
 
