@@ -19,17 +19,22 @@ def _same(lists, tree, x, rows, k, bound):
     assert (got_i[~found] == len(tree.data)).all()
 
 
+def _wandering(seed, n_points, n_vertices, spread, steps, share, small, far, far_every):
+    """(tree, lists, x, rows) at each step of vertices that wander among random points: steps
+    of ``small``, every ``far_every``-th of ``far``, a random ``share`` of them queried."""
+    rng = np.random.default_rng(seed)
+    tree = cKDTree(rng.uniform(-1, 1, (n_points, 3)))
+    lists = NeighbourList(tree, 32, 0.05)
+    x = rng.uniform(-spread, spread, (n_vertices, 3))
+    for step in range(steps):
+        yield tree, lists, x, np.flatnonzero(rng.random(len(x)) < share)
+        x = x + rng.normal(scale=small if step % far_every else far, size=x.shape)
+
+
 @pytest.mark.parametrize("k, bound", [(16, 0.3), (1, 0.05), (4, 0.12)])
 def test_lists_give_the_trees_answer_while_vertices_wander(k, bound):
-    rng = np.random.default_rng(3)
-    points = rng.uniform(-1, 1, (3000, 3))
-    tree = cKDTree(points)
-    lists = NeighbourList(tree, 32, 0.05)
-    x = rng.uniform(-1, 1, (400, 3))
-    for step in range(25):
-        rows = np.flatnonzero(rng.random(len(x)) < 0.8)
+    for tree, lists, x, rows in _wandering(3, 3000, 400, 1.0, 25, 0.8, 0.01, 0.08, 5):
         _same(lists, tree, x, rows, k, bound)
-        x = x + rng.normal(scale=0.01 if step % 5 else 0.08, size=x.shape)   # now and then far
     assert lists.builds < 25 * len(x)     # the lists were reused, not rebuilt every query
 
 
@@ -57,15 +62,8 @@ def test_a_list_full_of_ties_falls_back_to_the_tree():
 
 
 def test_any_within_is_the_tree_s_answer():
-    rng = np.random.default_rng(5)
-    points = rng.uniform(-1, 1, (2000, 3))
-    tree = cKDTree(points)
-    lists = NeighbourList(tree, 32, 0.05)
-    x = rng.uniform(-1.2, 1.2, (500, 3))
-    for step in range(20):
-        rows = np.flatnonzero(rng.random(len(x)) < 0.7)
+    for tree, lists, x, rows in _wandering(5, 2000, 500, 1.2, 20, 0.7, 0.02, 0.2, 4):
         near = lists.any_within(x, rows, 0.1)
         want = np.isfinite(tree.query(x[rows], k=1, distance_upper_bound=0.1)[0])
         np.testing.assert_array_equal(near, want)
         assert 0 < near.sum() < len(rows)
-        x = x + rng.normal(scale=0.02 if step % 4 else 0.2, size=x.shape)

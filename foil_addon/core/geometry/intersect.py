@@ -297,13 +297,11 @@ def _shares_corner(F, i, j) -> np.ndarray:
     return out
 
 
-def _hits(V, F, faces, which, offsets, others, rows, hit) -> None:
-    """Mark (in place) ``hit[rows[which]]`` where face ``faces[which] + offsets`` of the mesh
-    (V, F) meets face ``others`` (exact)."""
-    for s in range(0, len(which), _CHUNK):
-        part = which[s:s + _CHUNK]
-        pairs = np.stack([faces[part] + offsets[s:s + _CHUNK], others[s:s + _CHUNK]], axis=1)
-        hit[rows[part[pairs_intersect(V, F, pairs)]]] = True
+def _hits(V, F, mine, others, owner, hit) -> None:
+    """Mark (in place) ``hit[owner]`` where face ``mine`` meets face ``others`` (exact)."""
+    for s in range(0, len(mine), _CHUNK):
+        pairs = np.stack([mine[s:s + _CHUNK], others[s:s + _CHUNK]], axis=1)
+        hit[owner[s:s + _CHUNK][pairs_intersect(V, F, pairs)]] = True
 
 
 def crossing_faces(V, F, faces: np.ndarray, apart: bool = False,
@@ -346,13 +344,12 @@ def crossing_faces_in_frames(frames: Iterable[np.ndarray], F, faces: np.ndarray,
         for rows, near in _box_candidates(swept_lo, swept_hi, F, faces, apart, others):
             live = ~hit[rows]
             rows, near = rows[live], near[live]
-            frame_rows, frame_near = [], []
+            mine, theirs, owner = [], [], []    # the pairs in each frame's copy of the mesh
             for k, (lo, hi) in enumerate(boxes):
-                keep = np.flatnonzero(_boxes_overlap(lo, hi, faces[rows], near))
-                frame_rows.append(keep)
-                frame_near.append(near[keep] + k * len(F))
-            offsets = np.repeat(np.arange(len(batch)) * len(F), [len(r) for r in frame_rows])
-            which = np.concatenate(frame_rows)
-            _hits(stacked, copies, faces[rows], which, offsets,
-                  np.concatenate(frame_near), rows, hit)
+                keep = _boxes_overlap(lo, hi, faces[rows], near)
+                mine.append(faces[rows[keep]] + k * len(F))
+                theirs.append(near[keep] + k * len(F))
+                owner.append(rows[keep])
+            _hits(stacked, copies, np.concatenate(mine), np.concatenate(theirs),
+                  np.concatenate(owner), hit)
     return hit

@@ -8,6 +8,7 @@ to one thread, as the benchmark does for every method. Test: tests/core/test_con
 test_point_tests_in_slices_on_threads_are_the_same.
 """
 
+import functools
 import os
 from concurrent.futures import ThreadPoolExecutor
 
@@ -18,7 +19,6 @@ QUERY_WORKERS = -1
 PARALLEL_FROM = 20_000   # queries: below this, starting threads costs more than it saves
 BATCH_FROM = 50_000      # point tests: 20,000 took 16 ms on one thread and 15 ms on two, 35,000
                          # 46 and 22 ms, 200,000 243 and 119 ms (best of five, 2 cores)
-_POOL: list = []         # one executor, made on first use
 
 
 def workers(n_queries: int) -> int:
@@ -44,10 +44,13 @@ def run(fn, parts: list) -> list:
     (``fn`` must not call ``run`` itself: the threads would wait on each other)."""
     if len(parts) <= 1:
         return [fn(part) for part in parts]
-    if not _POOL:
-        _POOL.append(ThreadPoolExecutor(max_workers=os.cpu_count() or 1,
-                                        thread_name_prefix="foil-batch"))
-    return list(_POOL[0].map(fn, parts))
+    return list(_pool().map(fn, parts))
+
+
+@functools.cache
+def _pool() -> ThreadPoolExecutor:
+    """One executor for the run's slices, made on first use."""
+    return ThreadPoolExecutor(max_workers=os.cpu_count() or 1, thread_name_prefix="foil-batch")
 
 
 def step_tree(x) -> cKDTree:

@@ -119,10 +119,7 @@ class Containment:
         test_containment.py::test_the_outside_count_is_a_survey_s."""
         ids = np.flatnonzero(self.lost | self._may_reach(self.travel, 0.0))
         kept = self.nearest[ids]
-        depth = self._test(x, ids).depth
-        out = np.flatnonzero(depth < -LOST_ALLOWANCES * self.allowance)
-        if len(out):
-            depth[out] = self._recheck(x, ids[out]).depth
+        depth = self._survey_depths(x, ids)
         self.nearest[ids] = kept
         return int(np.count_nonzero(depth < -self.allowance))
 
@@ -133,14 +130,19 @@ class Containment:
         longer guarded (the foil would otherwise freeze around it). One a hair outside is held
         where it is.
         """
-        depth = self._test(x, np.arange(len(self.points))).depth   # sets self.nearest too
-        out = np.flatnonzero(depth < -LOST_ALLOWANCES * self.allowance)
-        if len(out):
-            depth[out] = self._recheck(x, out).depth
-        self.depth = depth
+        self.depth = self._survey_depths(x, np.arange(len(self.points)))
         self.stamp = self._near(self.travel, np.min)[self.nearest]
         self.sweep_stamp[:] = self.sweep
         self.lost = self.depth < -LOST_ALLOWANCES * self.allowance
+
+    def _survey_depths(self, x, ids):
+        """Depths of points ``ids`` as a survey reads them (sets their nearest vertex too): the
+        local test, then ``_recheck`` for those it finds clearly outside."""
+        depth = self._test(x, ids).depth
+        out = np.flatnonzero(depth < -LOST_ALLOWANCES * self.allowance)
+        if len(out):
+            depth[out] = self._recheck(x, ids[out]).depth
+        return depth
 
     def _recheck(self, x, ids):
         """``_test`` started from the closest face over the whole foil (exact), for points the
