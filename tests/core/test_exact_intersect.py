@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from foil_addon.core.geometry.exact import orient2
+from foil_addon.core.geometry import parallel
 from foil_addon.core.geometry.intersect import (degenerate_by_sign, intersecting_faces,
-                                                self_intersections)
+                                                pairs_intersect, self_intersections)
 from foil_addon.core.geometry.tritri import triangles_intersect
 
 TINY = 5e-324                       # the smallest float64 above zero
@@ -151,3 +152,26 @@ def test_noisy_bunny_crossing_is_found():
     data = np.load(Path(__file__).parent / "data" / "noisy_bunny_crossing_patch.npz")
     hit = data["face_ids"][intersecting_faces(data["vertices"], data["faces"])]
     assert hit.tolist() == sorted(data["crossing_faces"].tolist())
+
+
+def test_verdicts_in_slices_on_threads(monkeypatch):
+    """A large batch of pairs is judged in slices, one per thread, with the verdicts of one pass:
+    faces on few vertices, so that the pairs share none, one or two of them."""
+    rng = np.random.default_rng(3)
+    V = rng.random((40, 3))
+    F = np.array([rng.choice(40, 3, replace=False) for _ in range(300)])
+    pairs = rng.integers(0, len(F), (5000, 2))
+    pairs = pairs[pairs[:, 0] != pairs[:, 1]]
+    shared = (F[pairs[:, 0]][:, :, None] == F[pairs[:, 1]][:, None, :]).any(axis=2).sum(axis=1)
+    assert set(shared.tolist()) >= {0, 1, 2}
+    monkeypatch.setattr(parallel, "QUERY_WORKERS", 1)
+    one = pairs_intersect(V, F, pairs)
+    assert 0.05 < one.mean() < 0.95
+    monkeypatch.setattr(parallel, "QUERY_WORKERS", 3)
+    monkeypatch.setattr(parallel, "BATCH_FROM", 1000)
+    slices = []
+    real = parallel.run
+    monkeypatch.setattr(parallel, "run",
+                        lambda fn, parts: slices.append(len(parts)) or real(fn, parts))
+    assert np.array_equal(pairs_intersect(V, F, pairs), one)
+    assert slices == [3]

@@ -1,5 +1,7 @@
 """Mesh validation: topology, exact self-intersection, winding numbers, distances, sampling."""
 
+import threading
+
 import numpy as np
 import pytest
 
@@ -379,6 +381,35 @@ def test_chunked_broad_phase_finds_the_same_pairs(monkeypatch):
     assert np.array_equal(self_intersections(V, F), whole)
 
 
+def test_broad_phase_searches_on_threads_yield_the_same_chunks(monkeypatch):
+    """The box searches of a large mesh run one per thread at a time: the same chunks, in the
+    same order, as one after the other."""
+    from foil_addon.core.geometry import intersect, parallel
+    V, F = icosphere(3)
+    V = V * np.random.default_rng(2).uniform(0.5, 1.5, (len(V), 1))    # boxes of many sizes
+    monkeypatch.setattr(parallel, "QUERY_WORKERS", 1)
+    one = list(intersect.candidate_chunks(V, F))
+    assert len(one) >= 3 and sum(len(c) for c in one) > len(F)
+    monkeypatch.setattr(parallel, "QUERY_WORKERS", 3)
+    monkeypatch.setattr(parallel, "BATCH_FROM", 100)
+    threads = _threads_running(monkeypatch, intersect, "_overlapping")
+    three = list(intersect.candidate_chunks(V, F))
+    assert any(name.startswith("foil-batch") for name in threads)
+    assert len(three) == len(one) and all(np.array_equal(a, b) for a, b in zip(three, one))
+
+
+def _threads_running(monkeypatch, module, name):
+    """The names of the threads that call ``module.name`` from now on."""
+    threads = []
+    real = getattr(module, name)
+
+    def recorded(*args, **kwargs):
+        threads.append(threading.current_thread().name)
+        return real(*args, **kwargs)
+    monkeypatch.setattr(module, name, recorded)
+    return threads
+
+
 def test_candidate_chunks_are_tested_in_even_batches():
     from foil_addon.core.geometry.intersect import _batches
     rng = np.random.default_rng(8)
@@ -423,7 +454,7 @@ def test_frame_tests_walk_a_crowded_frame_in_bounded_pieces(monkeypatch):
                           verdicts)
 
 
-def test_crossing_faces_in_frames_is_every_frame_tested_alone():
+def test_crossing_faces_in_frames_is_every_frame_tested_alone(monkeypatch):
     """The windowed search (boxes swept over several frames) finds what testing each frame on
     its own finds: the faces that cross in at least one frame, and no others."""
     from foil_addon.core.geometry.intersect import crossing_faces, crossing_faces_in_frames
@@ -441,6 +472,15 @@ def test_crossing_faces_in_frames_is_every_frame_tested_alone():
     assert alone.any() and not alone.all()
     for window in (1, 3, 8):
         assert np.array_equal(crossing_faces_in_frames(frames, F, faces, window=window), alone)
+    # two or three windows at once, one a thread
+    from foil_addon.core.geometry import intersect, parallel
+    threads = _threads_running(monkeypatch, intersect, "_window_hits")
+    for count in (2, 3):
+        monkeypatch.setattr(parallel, "QUERY_WORKERS", count)
+        for window in (1, 3):
+            assert np.array_equal(crossing_faces_in_frames(frames, F, faces, window=window), alone)
+    assert any(name.startswith("foil-batch") for name in threads)
+    monkeypatch.setattr(parallel, "QUERY_WORKERS", 1)
     assert np.array_equal(crossing_faces(frames[2], F, np.arange(len(F))),
                           intersecting_faces(frames[2], F))
     # against some faces only: what testing every pair with them finds

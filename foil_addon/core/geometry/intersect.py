@@ -20,6 +20,7 @@ from typing import Iterable
 import numpy as np
 from scipy.spatial import cKDTree
 
+from . import parallel
 from .exact import orient, orient2
 from .tritri import (plane_values, projection_axis, segment_triangle, separated,
                      triangles_intersect)
@@ -101,27 +102,42 @@ def candidate_chunks(V: np.ndarray, F: np.ndarray, faces: np.ndarray | None = No
 
 
 def box_pair_chunks(lo: np.ndarray, hi: np.ndarray, faces: np.ndarray):
-    """``candidate_chunks`` for given (m, 3) closed boxes (a frame's, or swept over several)."""
+    """``candidate_chunks`` for given (m, 3) closed boxes (a frame's, or swept over several).
+    The searches are independent: for BATCH_FROM faces or more they take a thread each
+    (``parallel.ordered``), and their chunks come in the order of one thread's (the 200k
+    bunny's foil: 1.2-1.4 against 1.6-1.9 s). Test: test_quality.py::
+    test_broad_phase_searches_on_threads_yield_the_same_chunks."""
     centre, hmax = (lo + hi) / 2, ((hi - lo) / 2).max(axis=1)
     bins = [faces[b] for b in _size_bins(hmax[faces])]
     trees = [cKDTree(centre[b]) for b in bins]
     radius = [hmax[b].max() for b in bins]
     rng = np.random.default_rng(0)
     slack = _slack(lo, hi)
-    for a in range(len(bins)):
-        for b in range(a, len(bins)):
-            r = (radius[a] + radius[b]) * (1.0 + 4.0 * np.finfo(np.float64).eps) + slack
-            parts = _parts(trees[a], bins[a], trees[b], r, rng)
-            if len(parts) == 1 and a == b:
-                yield _overlapping(bins[a][trees[a].query_pairs(r, p=np.inf,
-                                                                output_type="ndarray")], lo, hi)
-                continue
-            for ids, sub in parts:
-                m = sub.sparse_distance_matrix(trees[b], r, p=np.inf, output_type="ndarray")
-                i, j = ids[m["i"]], bins[b][m["j"]]
-                if a == b:
-                    i, j = i[i < j], j[i < j]
-                yield _overlapping(np.stack([i, j], axis=1), lo, hi)
+
+    def searches():
+        """(faces searched, their tree, the other bin or None for a bin with itself in one
+        piece, radius, whether it is a bin with itself), made as the work reaches them."""
+        for a in range(len(bins)):
+            for b in range(a, len(bins)):
+                r = (radius[a] + radius[b]) * (1.0 + 4.0 * np.finfo(np.float64).eps) + slack
+                parts = _parts(trees[a], bins[a], trees[b], r, rng)
+                if len(parts) == 1 and a == b:
+                    yield bins[a], trees[a], None, r, True
+                else:
+                    yield from ((ids, sub, b, r, a == b) for ids, sub in parts)
+
+    def search(job):
+        ids, tree, b, r, same = job
+        if b is None:     # a bin with itself, in one piece
+            return _overlapping(ids[tree.query_pairs(r, p=np.inf, output_type="ndarray")], lo, hi)
+        m = tree.sparse_distance_matrix(trees[b], r, p=np.inf, output_type="ndarray")
+        i, j = ids[m["i"]], bins[b][m["j"]]
+        if same:
+            i, j = i[i < j], j[i < j]
+        return _overlapping(np.stack([i, j], axis=1), lo, hi)
+
+    at_once = None if len(faces) >= parallel.BATCH_FROM else 1
+    yield from parallel.ordered(search, searches(), at_once)
 
 
 def _corner_matches(Fi: np.ndarray, Fj: np.ndarray) -> np.ndarray:
@@ -130,7 +146,17 @@ def _corner_matches(Fi: np.ndarray, Fj: np.ndarray) -> np.ndarray:
 
 
 def pairs_intersect(V: np.ndarray, F: np.ndarray, pairs: np.ndarray) -> np.ndarray:
-    """Exact verdict for each candidate pair, taking shared vertices into account."""
+    """Exact verdict for each candidate pair, taking shared vertices into account. A large batch
+    is tested in slices on threads (``parallel.slices``): each verdict reads only its own pair,
+    so the verdicts are the same. Test: test_exact_intersect.py::test_verdicts_in_slices_on_threads."""
+    parts = parallel.slices(len(pairs))
+    if len(parts) == 1:
+        return _pairs_intersect(V, F, pairs)
+    return np.concatenate(parallel.run(lambda rows: _pairs_intersect(V, F, pairs[rows]), parts))
+
+
+def _pairs_intersect(V, F, pairs):
+    """``pairs_intersect`` on one thread."""
     Fi, Fj = F[pairs[:, 0]], F[pairs[:, 1]]
     eq = _corner_matches(Fi, Fj)
     in_j = eq.any(axis=2)  # vertex k of face i is also in face j
@@ -325,31 +351,48 @@ def crossing_faces_in_frames(frames: Iterable[np.ndarray], F, faces: np.ndarray,
     frames, swept over them; each frame then keeps only those candidates whose boxes overlap in
     it, and the window's frames are tested as one mesh of copies, in one exact test (a test per
     frame took a hundred NumPy calls for a few pairs each). A face found crossing is not tested
-    in later windows.
+    in later windows. The windows take a thread each (``parallel.ordered``; on the 2k bunny's
+    tests as fast as one after the other, on the 20k bunny's 1.8 against 2.3 s): the verdict is
+    the union of theirs.
     Test: test_quality.py::test_crossing_faces_in_frames_is_every_frame_tested_alone."""
     F = np.asarray(F, dtype=np.int64)
     faces = np.asarray(faces, dtype=np.int64)
     hit = np.zeros(len(faces), dtype=bool)
     frames = iter(frames)
-    while len(faces) and not hit.all():
-        batch = [np.asarray(V, dtype=np.float64) for V in itertools.islice(frames, window)]
-        if not batch:
-            break
-        boxes = [face_boxes(V, F) for V in batch]
-        swept_lo = np.minimum.reduce([lo for lo, _ in boxes])
-        swept_hi = np.maximum.reduce([hi for _, hi in boxes])
-        stacked = batch[0] if len(batch) == 1 else np.concatenate(batch)
-        copies = F if len(batch) == 1 else \
-            (F[None] + (np.arange(len(batch)) * len(batch[0]))[:, None, None]).reshape(-1, 3)
-        for rows, near in _box_candidates(swept_lo, swept_hi, F, faces, apart, others):
-            live = ~hit[rows]
-            rows, near = rows[live], near[live]
-            mine, theirs, owner = [], [], []    # the pairs in each frame's copy of the mesh
-            for k, (lo, hi) in enumerate(boxes):
-                keep = _boxes_overlap(lo, hi, faces[rows], near)
-                mine.append(faces[rows[keep]] + k * len(F))
-                theirs.append(near[keep] + k * len(F))
-                owner.append(rows[keep])
-            _hits(stacked, copies, np.concatenate(mine), np.concatenate(theirs),
-                  np.concatenate(owner), hit)
+
+    def windows():
+        """Each window's frames, and the faces known to cross when its test starts."""
+        while len(faces) and not hit.all():
+            batch = [np.asarray(V, dtype=np.float64) for V in itertools.islice(frames, window)]
+            if not batch:
+                return
+            yield batch, hit.copy()
+
+    for found in parallel.ordered(lambda job: _window_hits(*job, F, faces, apart, others),
+                                  windows()):
+        hit |= found
+    return hit
+
+
+def _window_hits(batch, known, F, faces, apart, others):
+    """(len(faces),) which of ``faces`` not ``known`` to cross meet another face in one of the
+    frames ``batch``."""
+    hit = np.zeros(len(faces), dtype=bool)
+    boxes = [face_boxes(V, F) for V in batch]
+    swept_lo = np.minimum.reduce([lo for lo, _ in boxes])
+    swept_hi = np.maximum.reduce([hi for _, hi in boxes])
+    stacked = batch[0] if len(batch) == 1 else np.concatenate(batch)
+    copies = F if len(batch) == 1 else \
+        (F[None] + (np.arange(len(batch)) * len(batch[0]))[:, None, None]).reshape(-1, 3)
+    for rows, near in _box_candidates(swept_lo, swept_hi, F, faces, apart, others):
+        live = ~(hit[rows] | known[rows])
+        rows, near = rows[live], near[live]
+        mine, theirs, owner = [], [], []    # the pairs in each frame's copy of the mesh
+        for k, (lo, hi) in enumerate(boxes):
+            keep = _boxes_overlap(lo, hi, faces[rows], near)
+            mine.append(faces[rows[keep]] + k * len(F))
+            theirs.append(near[keep] + k * len(F))
+            owner.append(rows[keep])
+        _hits(stacked, copies, np.concatenate(mine), np.concatenate(theirs),
+              np.concatenate(owner), hit)
     return hit

@@ -1,15 +1,19 @@
 """How the core builds the k-d trees it queries, and the threads its heavy parts may use.
 
-All cores by default for queries of ``PARALLEL_FROM`` points or more (smaller ones run on one
-thread), and for the enclosure guard's point tests of ``BATCH_FROM`` points or more, in as many
-slices as threads (NumPy releases the GIL in its array loops; each point's test reads only its
-own row, so the results are the same to the last bit). Set ``QUERY_WORKERS = 1`` to hold a wrap
-to one thread, as the benchmark does for every method. Test: tests/core/test_containment.py::
-test_point_tests_in_slices_on_threads_are_the_same.
+All cores by default: for queries of ``PARALLEL_FROM`` points or more (smaller ones run on one
+thread); for batches of ``BATCH_FROM`` rows or more (the enclosure guard's point tests, the exact
+tests of face pairs), in as many slices as threads; for independent pieces of work (the history
+tests' windows of frames, the broad phase's box searches of a large mesh), one a thread at a
+time (``ordered``). NumPy and SciPy's trees release the GIL in their loops, and each row or piece
+reads only its own data, so the results are the same to the last bit. Set ``QUERY_WORKERS = 1``
+to hold a wrap to one thread, as the benchmark does for every method. Tests: tests/core/
+test_parallel.py, test_containment.py::test_point_tests_in_slices_on_threads_are_the_same.
 """
 
+import collections
 import functools
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -39,12 +43,47 @@ def slices(n: int) -> list[np.ndarray]:
     return [np.arange(n)] if count <= 1 else np.array_split(np.arange(n), count)
 
 
+_ON_POOL = threading.local()   # .busy: this thread runs one of ``run``'s parts
+
+
 def run(fn, parts: list) -> list:
-    """``fn(part)`` for each of ``slices``' parts, at once on the threads if there are several
-    (``fn`` must not call ``run`` itself: the threads would wait on each other)."""
-    if len(parts) <= 1:
+    """``fn(part)`` for each of the parts (``slices``' or other), at once on the threads if there
+    are several. Called from inside a part, it runs its parts one after the other: the pool's
+    threads would otherwise wait on each other."""
+    if len(parts) <= 1 or getattr(_ON_POOL, "busy", False):
         return [fn(part) for part in parts]
-    return list(_pool().map(fn, parts))
+    return list(_pool().map(functools.partial(_on_pool, fn), parts))
+
+
+def ordered(fn, items, at_once: int | None = None):
+    """``fn(item)`` for each of ``items`` (an iterable, read as the work goes), yielded in their
+    order, with up to ``at_once`` (default: ``threads()``) being worked out at a time: the
+    history tests' windows, the broad phase's box searches. Inside a part, one after the other.
+    Test: tests/core/test_parallel.py::test_ordered_work_comes_back_in_order."""
+    count = threads() if at_once is None else at_once
+    if count <= 1 or getattr(_ON_POOL, "busy", False):
+        for item in items:
+            yield fn(item)
+        return
+    pending = collections.deque()
+    try:
+        for item in items:
+            pending.append(_pool().submit(_on_pool, fn, item))
+            if len(pending) >= count:
+                yield pending.popleft().result()
+        while pending:
+            yield pending.popleft().result()
+    finally:            # the caller stopped early: what has not started need not
+        for future in pending:
+            future.cancel()
+
+
+def _on_pool(fn, part):
+    _ON_POOL.busy = True
+    try:
+        return fn(part)
+    finally:
+        _ON_POOL.busy = False
 
 
 @functools.cache

@@ -1,0 +1,51 @@
+"""The thread pool the core's large batches share (geometry/parallel.py)."""
+
+import threading
+import time
+
+from foil_addon.core.geometry import parallel
+
+
+def test_parts_that_run_parts_run_them_on_their_own_thread(monkeypatch):
+    """A part (a window of history tests) whose work calls ``run`` again (its exact tests) runs
+    those parts itself, one after the other: handed to the pool, whose threads all hold an outer
+    part, they would wait for ever."""
+    monkeypatch.setattr(parallel, "QUERY_WORKERS", 2)
+
+    def outer(part):
+        inner = parallel.run(lambda _: threading.current_thread().name, [0, 1, 2])
+        return threading.current_thread().name, inner
+
+    found = []
+    caller = threading.Thread(target=lambda: found.extend(parallel.run(outer, ["a", "b"])),
+                              daemon=True)
+    caller.start()
+    caller.join(timeout=30)
+    assert not caller.is_alive(), "nested parts waited on each other"
+    assert len(found) == 2
+    for name, inner in found:
+        assert name.startswith("foil-batch") and inner == [name] * 3
+
+
+def test_ordered_work_comes_back_in_order(monkeypatch):
+    """Items are worked out on the pool, no more than ``at_once`` started ahead of the one the
+    caller waits for, and come back in their order however long each takes; a caller that
+    stops early leaves what had not started unstarted."""
+    monkeypatch.setattr(parallel, "QUERY_WORKERS", 2)
+    started, lock = [], threading.Lock()
+
+    def work(k):
+        with lock:
+            started.append(k)
+        time.sleep(0.02 * (k % 3))           # later items often finish first
+        return k * k, threading.current_thread().name
+
+    got = list(parallel.ordered(work, range(9), at_once=3))
+    assert [value for value, _ in got] == [k * k for k in range(9)]
+    assert all(name.startswith("foil-batch") for _, name in got)
+    started.clear()
+    results = parallel.ordered(work, range(50), at_once=2)
+    assert next(results)[0] == 0
+    results.close()
+    time.sleep(0.2)                        # time enough for anything left queued to start
+    assert len(started) <= 2
