@@ -318,3 +318,24 @@ def test_point_tests_in_slices_on_threads_are_the_same(monkeypatch):
     assert slices == [3]
     np.testing.assert_array_equal(three.depth, one.depth)
     np.testing.assert_array_equal(three.face, one.face)
+
+
+def test_the_point_face_mend_pushes_faces_out_past_shallow_points(monkeypatch):
+    """Points a little outside the foil push the corners of their face out along its normal;
+    points far outside (another sheet, seen through a hole) push nothing. In slices on threads the
+    pushes are those of one pass, to the last bit."""
+    from foil_addon.core.constraints.contact import point_face_contact
+    from foil_addon.core.geometry import parallel
+    x, topo, around, q = _bumpy_sphere_and_points(0.0, 5, 3000, 1.0, 1.02)
+    free = np.ones(len(x), dtype=bool)
+    free[::7] = False
+    mend = dict(thickness=0.005, reach=0.5, depth=0.05)
+    monkeypatch.setattr(parallel, "QUERY_WORKERS", 1)
+    push = point_face_contact(x, free, topo, around, q, **mend)
+    moved = np.linalg.norm(push, axis=1) > 0
+    assert moved.sum() > 100 and not moved[~free].any()
+    assert (dot(push[moved], x[moved]) > 0).all()            # outward, on a sphere
+    assert not point_face_contact(x, free, topo, around, 1.2 * q, **mend).any()
+    monkeypatch.setattr(parallel, "QUERY_WORKERS", 3)
+    monkeypatch.setattr(parallel, "BATCH_FROM", 1000)
+    np.testing.assert_array_equal(point_face_contact(x, free, topo, around, q, **mend), push)

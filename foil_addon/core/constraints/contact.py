@@ -246,18 +246,38 @@ def point_face_contact(x: np.ndarray, free: np.ndarray, topo: Topology, around: 
     else:   # each point's nearest vertex, as the enclosure guard last found it
         dist = norms(x[nearest] - points)
         dist[dist > reach] = np.inf
-    near = np.isfinite(dist)
-    if not near.any():
+    near = np.flatnonzero(np.isfinite(dist))
+    if not len(near):
         return np.zeros_like(x)
-    p = points[near]
-    cand = around[nearest[near]]                                    # (q, d)
-    valid = cand >= 0
-    fid = np.where(valid, cand, 0)
     # Per-face data once, then three dot products per point-face pair.
     frames = FaceFrames(x, topo.faces)
     twice_area = cross(frames.rows[AB].T, frames.rows[AC].T)
     double_area = norms(twice_area)
     unit = twice_area / np.maximum(double_area, 1e-300)[:, None]
+    # Each point's push reads only its own row: large batches in slices on the threads.
+    def pushes(rows):
+        ids = near[rows]
+        return _face_pushes(points[ids], around[nearest[ids]], frames, unit, double_area,
+                            thickness, depth)
+    found = parallel.run(pushes, parallel.slices(len(near)))
+    face, weights, amount = (np.concatenate(column) for column in zip(*found))
+    if not len(face):
+        return np.zeros_like(x)
+    corners = topo.faces[face]                                      # (h, 3)
+    weights = weights * free[corners]
+    norm2 = np.maximum((weights ** 2).sum(axis=1), 1e-12)
+    scale = (amount / norm2)[:, None] * weights                     # (h, 3) per corner
+    direction = unit[face]                                          # (h, 3)
+    moves = (scale[:, :, None] * direction[:, None, :]).reshape(-1, 3)   # per corner
+    return _scatter_mean(n, (corners.ravel(), (weights > 0).ravel().astype(float), moves))
+
+
+def _face_pushes(p, cand, frames, unit, double_area, thickness, depth):
+    """The points ``p`` (q, 3) that sit on or shallowly outside one of their candidate faces
+    ``cand`` (q, d), -1 padded: that face, the projection's barycentric weights (clipped to the
+    face) and how far the face must move out."""
+    valid = cand >= 0
+    fid = np.where(valid, cand, 0)
     rows, ap, d1, d2, _ = frames.around(p, fid)
     height = dot3(np.take(unit.T, fid, axis=1), ap)
     e, fg, g, inv = rows[E], rows[F], rows[G], rows[INV]
@@ -273,15 +293,6 @@ def point_face_contact(x: np.ndarray, free: np.ndarray, topo: Topology, around: 
     rows = np.arange(len(p))
     amount = violation[rows, best]
     hit = (amount > 0) & (amount <= depth)
-    if not hit.any():
-        return np.zeros_like(x)
     rows, best, amount = rows[hit], best[hit], amount[hit]
-    face = fid[rows, best]
-    corners = topo.faces[face]                                      # (h, 3)
     weights = np.stack([wa[rows, best], wb[rows, best], wc[rows, best]], axis=1)
-    weights = np.clip(weights, 0.0, 1.0) * free[corners]
-    norm2 = np.maximum((weights ** 2).sum(axis=1), 1e-12)
-    scale = (amount / norm2)[:, None] * weights                     # (h, 3) per corner
-    direction = unit[face]                                          # (h, 3)
-    moves = (scale[:, :, None] * direction[:, None, :]).reshape(-1, 3)   # per corner
-    return _scatter_mean(n, (corners.ravel(), (weights > 0).ravel().astype(float), moves))
+    return fid[rows, best], np.clip(weights, 0.0, 1.0), amount
