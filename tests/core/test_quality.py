@@ -381,6 +381,32 @@ def test_chunked_broad_phase_finds_the_same_pairs(monkeypatch):
     assert np.array_equal(self_intersections(V, F), whole)
 
 
+def test_box_overlap_axis_by_axis_is_the_whole_rows_answer(monkeypatch):
+    """Closed boxes: touching counts. Pairs in several bounded pieces, each axis on what the
+    axes before left, give the answer of comparing whole rows."""
+    from foil_addon.core.geometry import intersect
+    rng = np.random.default_rng(4)
+    lo = rng.integers(0, 4, (300, 3)).astype(float)       # integer corners: many touch exactly
+    hi = lo + rng.integers(0, 3, (300, 3))
+    i, j = rng.integers(0, 300, (2, 5000))
+    want = ((lo[i] <= hi[j]) & (lo[j] <= hi[i])).all(axis=1)
+    touching = ((lo[i] == hi[j]) | (lo[j] == hi[i])).any(axis=1) & want
+    assert 0.1 < want.mean() < 0.9 and touching.any()
+    monkeypatch.setattr(intersect, "_CHUNK", 300)          # pieces of 1,200 pairs
+    assert np.array_equal(intersect._boxes_overlap(lo, hi, i, j), want)
+
+
+def test_faces_share_a_corner_as_their_sets_say(monkeypatch):
+    from foil_addon.core.geometry import intersect
+    rng = np.random.default_rng(6)
+    F = np.array([rng.choice(30, 3, replace=False) for _ in range(200)])
+    i, j = rng.integers(0, 200, (2, 3000))
+    want = np.array([bool(set(F[a]) & set(F[b])) for a, b in zip(i, j)])
+    assert 0.1 < want.mean() < 0.9
+    monkeypatch.setattr(intersect, "_CHUNK", 100)          # pieces of 400 pairs
+    assert np.array_equal(intersect._shares_corner(F, i, j), want)
+
+
 def test_broad_phase_searches_on_threads_yield_the_same_chunks(monkeypatch):
     """The box searches of a large mesh run one per thread at a time: the same chunks, in the
     same order, as one after the other."""
