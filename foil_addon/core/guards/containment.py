@@ -65,6 +65,7 @@ class Containment:
         self.lost = np.zeros(n, dtype=bool)  # found outside at a survey: not guarded
         self.level = None
         self.ring = None
+        self.ring_columns = None            # the ring table transposed, (1 + d, n)
         self.travel = None
         self.sweep = 0.0                    # sum over steps of the largest vertex displacement
         self.sweep_stamp = np.zeros(n)      # sweep at each point's last test
@@ -88,6 +89,10 @@ class Containment:
         self.tables = np.concatenate([fans, self.candidates])
         self.narrow = topo.degree < depths.NARROW_FAN
         self.ring = neighbour_table(topo)
+        # Reductions over each vertex's ring run across the rows of the transposed table: over
+        # the short axis of (n, 1 + d) NumPy took 4-5 times as long (18k vertices: 0.2 against
+        # 0.9 ms).
+        self.ring_columns = np.ascontiguousarray(self.ring.T)
         self.travel = np.zeros(topo.n_vertices)
         self.edge = float(edge_lengths(x, topo.edges).mean())
         self.deep = DEEP_EDGES * self.edge
@@ -96,12 +101,12 @@ class Containment:
     def _reach(self, values: np.ndarray, reduce) -> np.ndarray:
         """``reduce`` of per-vertex ``values`` over the ring each vertex's points are judged on:
         one ring, two around a narrow fan (its candidates include the faces across its rim)."""
-        ring = reduce(values[self.ring], axis=1)
-        return np.where(self.narrow, reduce(ring[self.ring], axis=1), ring)
+        ring = reduce(values[self.ring_columns], axis=0)
+        return np.where(self.narrow, reduce(ring[self.ring_columns], axis=0), ring)
 
     def _near(self, values: np.ndarray, reduce) -> np.ndarray:
         """``reduce`` (np.max or np.min) of per-vertex ``values`` over each vertex's two rings."""
-        return reduce(reduce(values[self.ring], axis=1)[self.ring], axis=1)
+        return reduce(reduce(values[self.ring_columns], axis=0)[self.ring_columns], axis=0)
 
     def _may_reach(self, travel: np.ndarray, step: float) -> np.ndarray:
         """(q,) the points the foil may have come within the allowance of since their last test,
@@ -306,7 +311,7 @@ class Containment:
                 grow = np.zeros(len(x), dtype=bool)
                 grow[topo.faces[found.face[bad][stage == k]].ravel()] = True
                 for _ in range(k - 2):
-                    grow = grow[self.ring].any(axis=1)
+                    grow = grow[self.ring_columns].any(axis=0)
                 (half if k == 1 else whole)[grow] = True
             # Half a step first: the foil creeps up to the point instead of freezing where a
             # whole step would cross it (the same step would be proposed again and again).
