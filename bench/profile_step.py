@@ -7,6 +7,7 @@ N costliest functions. Run it as a module from the repository root, so that the 
 ``foil_addon`` is the one imported (before an editable install's)::
 
     OMP_NUM_THREADS=1 python -m bench.profile_step bunny 2000 [--noise 0.005] [--save out.npz] [--cpu]
+    python -m bench.profile_step bunny 200000 --threads -1    # wall clock, every core
 """
 
 from __future__ import annotations
@@ -162,13 +163,15 @@ def main(argv=None):
                     help="count NumPy calls over this many steps of the finest level")
     ap.add_argument("--no-parts", action="store_true", help="plain wall clock, no timers")
     ap.add_argument("--cpu", action="store_true", help="process time instead of wall clock")
+    ap.add_argument("--threads", type=int, default=1,
+                    help="parallel.QUERY_WORKERS (default 1, as the benchmark; -1 every core)")
     args = ap.parse_args(argv)
     if args.cpu:
         CLOCK[0] = time.process_time
     spec = next(c for c in cases.CLOUDS if c.name == args.cloud)
     cloud = make_cloud(spec, args.n, args.noise, cases.SEED)
     from foil_addon.core.geometry import parallel
-    parallel.QUERY_WORKERS = 1
+    parallel.QUERY_WORKERS = args.threads
     sim_mod = install() if not args.no_parts else __import__(
         "foil_addon.core.simulation", fromlist=["x"])
     prof = cProfile.Profile() if args.cprofile else None
