@@ -1,4 +1,4 @@
-"""Add-on preferences: the memory ceiling a wrap must fit and the threads its point queries use.
+"""Add-on preferences: the memory ceiling a wrap must fit and the threads its large batches use.
 
 They set the core's module settings (``budget.DEFAULT_CEILING``, ``parallel.QUERY_WORKERS``) when
 the add-on is registered and whenever they change, and restore them on unregister; the panel's
@@ -32,7 +32,8 @@ class FoilPreferences(bpy.types.AddonPreferences):
                     "or is refused before it starts")
     threads: IntProperty(
         name="Threads", default=0, min=0, soft_max=64, update=_changed,
-        description="Threads for the simulation's point queries; 0 uses every core")
+        description="Threads for the simulation's large batches (point queries and tests, "
+                    "exact face tests, history tests); 0 uses every core")
 
     def draw(self, _context):
         col = self.layout.column()

@@ -1,5 +1,5 @@
 """Add-on preferences reach the core: the memory ceiling the estimate (and the wrap) must fit,
-and the threads of the point queries."""
+and the threads a wrap's large batches use."""
 
 from types import SimpleNamespace
 

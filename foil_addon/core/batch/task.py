@@ -109,7 +109,7 @@ def _write_frames(path, result) -> None:
 
 def wrap_file(job: Job, params: FoilParams, timeout: float | None = None) -> dict:
     """The report row of ``job``; its outputs and record are on disk when the row says done."""
-    parallel.QUERY_WORKERS = 1   # one single-threaded worker per core: no query threads
+    parallel.QUERY_WORKERS = 1   # one single-threaded worker per core: no threads of its own
     worker = f"{platform.node()}:{os.getpid()}"
     deadline = Deadline(timeout)
     memory = PeakMemory()
