@@ -315,7 +315,7 @@ def test_point_tests_in_slices_on_threads_are_the_same(monkeypatch):
     monkeypatch.setattr(parallel, "run",
                         lambda fn, parts: slices.append(len(parts)) or real(fn, parts))
     three = guard._test(x, np.arange(len(q)))
-    assert slices == [3]
+    assert slices[0] == 3                  # the point tests, in one slice a thread
     np.testing.assert_array_equal(three.depth, one.depth)
     np.testing.assert_array_equal(three.face, one.face)
 

@@ -49,3 +49,28 @@ def test_ordered_work_comes_back_in_order(monkeypatch):
     results.close()
     time.sleep(0.2)                        # time enough for anything left queued to start
     assert len(started) <= 2
+
+
+def test_a_wrap_on_threads_is_the_wrap_on_one(monkeypatch):
+    """Every batch that may take the threads (point tests, the mend, the support contact's
+    lists, face normals, exact face tests, history windows, box searches) reads only its own
+    rows or pieces: with every batch sliced, a wrap on three threads is the wrap on one, to the
+    last bit."""
+    import numpy as np
+    from foil_testkit import clouds
+    from foil_addon.core import FoilParams, wrap
+    points = clouds.l_prism(600).points
+    params = FoilParams(target_vertices=900)
+    monkeypatch.setattr(parallel, "QUERY_WORKERS", 1)
+    one = wrap(points, params)
+    monkeypatch.setattr(parallel, "QUERY_WORKERS", 3)
+    monkeypatch.setattr(parallel, "BATCH_FROM", 40)
+    sliced = []
+    real = parallel.run
+    monkeypatch.setattr(parallel, "run",
+                        lambda fn, parts: sliced.append(len(parts)) or real(fn, parts))
+    three = wrap(points, params)
+    assert sliced.count(3) > 100
+    assert np.array_equal(three.vertices, one.vertices)
+    assert np.array_equal(three.faces, one.faces)
+    assert np.array_equal(three.frames, one.frames)

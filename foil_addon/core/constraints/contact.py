@@ -77,15 +77,16 @@ def support_contact(x: np.ndarray, normals: np.ndarray, free: np.ndarray,
         return push
     radius = reach + thickness
     dist, idx = neighbours.query(x, ids, SUPPORT_NEIGHBOURS, 2.0 * radius)
-    found = np.isfinite(dist)
-    if not found.any():
-        return push
-    q = points[np.where(found, idx, 0)] - x[ids, None, :]
-    a = np.einsum("ikj,ij->ik", q, normals[ids])
-    b2 = np.maximum(np.where(found, dist, 0.0) ** 2 - a * a, 0.0)
-    inside = found & (b2 < radius * radius)
-    clear = a - reach + np.sqrt(np.maximum(radius * radius - b2, 0.0))
-    push[ids] = np.maximum(np.where(inside, clear, 0.0).max(axis=1), 0.0)
+
+    def clearances(rows):     # each vertex's reads only its own row: large batches on threads
+        found = np.isfinite(dist[rows])
+        q = points[np.where(found, idx[rows], 0)] - x[ids[rows], None, :]
+        a = np.einsum("ikj,ij->ik", q, normals[ids[rows]])
+        b2 = np.maximum(np.where(found, dist[rows], 0.0) ** 2 - a * a, 0.0)
+        inside = found & (b2 < radius * radius)
+        clear = a - reach + np.sqrt(np.maximum(radius * radius - b2, 0.0))
+        return np.maximum(np.where(inside, clear, 0.0).max(axis=1), 0.0)
+    push[ids] = parallel.in_slices(clearances, len(ids))
     return push
 
 
@@ -259,8 +260,7 @@ def point_face_contact(x: np.ndarray, free: np.ndarray, topo: Topology, around: 
         ids = near[rows]
         return _face_pushes(points[ids], around[nearest[ids]], frames, unit, double_area,
                             thickness, depth)
-    found = parallel.run(pushes, parallel.slices(len(near)))
-    face, weights, amount = (np.concatenate(column) for column in zip(*found))
+    face, weights, amount = parallel.in_slices(pushes, len(near))
     if not len(face):
         return np.zeros_like(x)
     corners = topo.faces[face]                                      # (h, 3)

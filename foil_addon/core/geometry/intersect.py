@@ -170,10 +170,7 @@ def pairs_intersect(V: np.ndarray, F: np.ndarray, pairs: np.ndarray) -> np.ndarr
     """Exact verdict for each candidate pair, taking shared vertices into account. A large batch
     is tested in slices on threads (``parallel.slices``): each verdict reads only its own pair,
     so the verdicts are the same. Test: test_exact_intersect.py::test_verdicts_in_slices_on_threads."""
-    parts = parallel.slices(len(pairs))
-    if len(parts) == 1:
-        return _pairs_intersect(V, F, pairs)
-    return np.concatenate(parallel.run(lambda rows: _pairs_intersect(V, F, pairs[rows]), parts))
+    return parallel.in_slices(lambda rows: _pairs_intersect(V, F, pairs[rows]), len(pairs))
 
 
 def _pairs_intersect(V, F, pairs):

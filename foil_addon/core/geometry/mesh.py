@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+from . import parallel
 from .topology import unique_edges
 from .vectors import cross, norms
 
@@ -83,7 +84,12 @@ def edge_face_pairs(face_edges: np.ndarray, n_edges: int) -> np.ndarray:
 
 
 def face_normals_areas(x: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Unit outward normals (m, 3) and areas (m,) of the faces (counter-clockwise = outward)."""
+    """Unit outward normals (m, 3) and areas (m,) of the faces (counter-clockwise = outward); a
+    large mesh's in slices on the threads (``parallel.in_slices``)."""
+    return parallel.in_slices(lambda rows: _normals_areas(x, faces[rows]), len(faces))
+
+
+def _normals_areas(x, faces):
     a, b, c = x[faces[:, 0]], x[faces[:, 1]], x[faces[:, 2]]
     twice_area = cross(b - a, c - a)
     double_area = norms(twice_area)

@@ -98,7 +98,8 @@ class NeighbourList:
         self._resize(len(x))
         k = min(k, self.size)
         y = x[rows]
-        sq, ids, sure = self._from_lists(y, rows, k, bound)
+        sq, ids, sure = parallel.in_slices(                  # each row reads only its list
+            lambda part: self._from_lists(y[part], rows[part], k, bound), len(rows))
         stale = np.flatnonzero(~sure)
         if len(stale):
             self._build(x, rows[stale], bound + self.skin)

@@ -46,6 +46,20 @@ def slices(n: int) -> list[np.ndarray]:
 _ON_POOL = threading.local()   # .busy: this thread runs one of ``run``'s parts
 
 
+def in_slices(fn, n: int):
+    """``fn(rows)`` for ``rows`` = slice(0, n), or on the threads for the rows of each of
+    ``slices(n)`` (as ``slice`` objects: views, not copies), the results (an array, or a tuple of
+    arrays) joined in order: the same as one call when each row's result reads only that row.
+    Test: tests/core/test_parallel.py::test_a_wrap_on_threads_is_the_wrap_on_one."""
+    parts = slices(n)
+    if len(parts) == 1:
+        return fn(slice(0, n))
+    found = run(fn, [slice(int(part[0]), int(part[-1]) + 1) for part in parts])
+    if isinstance(found[0], tuple):
+        return tuple(np.concatenate(column) for column in zip(*found))
+    return np.concatenate(found)
+
+
 def run(fn, parts: list) -> list:
     """``fn(part)`` for each of the parts (``slices``' or other), at once on the threads if there
     are several. Called from inside a part, it runs its parts one after the other: the pool's
