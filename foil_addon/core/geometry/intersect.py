@@ -168,8 +168,9 @@ def _shared_corners(Fi: np.ndarray, Fj: np.ndarray) -> tuple[np.ndarray, np.ndar
 
 def pairs_intersect(V: np.ndarray, F: np.ndarray, pairs: np.ndarray) -> np.ndarray:
     """Exact verdict for each candidate pair, taking shared vertices into account. A large batch
-    is tested in slices on threads (``parallel.slices``): each verdict reads only its own pair,
-    so the verdicts are the same. Test: test_exact_intersect.py::test_verdicts_in_slices_on_threads."""
+    is tested in slices on threads (``parallel.in_slices``): each verdict reads only its own
+    pair, so the verdicts are the same. Test: test_exact_intersect.py::
+    test_verdicts_in_slices_on_threads."""
     return parallel.in_slices(lambda rows: _pairs_intersect(V, F, pairs[rows]), len(pairs))
 
 

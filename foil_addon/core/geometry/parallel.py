@@ -1,12 +1,13 @@
 """How the core builds the k-d trees it queries, and the threads its heavy parts may use.
 
 All cores by default: for queries of ``PARALLEL_FROM`` points or more (smaller ones run on one
-thread); for batches of ``BATCH_FROM`` rows or more (the enclosure guard's point tests, the exact
-tests of face pairs), in as many slices as threads; for independent pieces of work (the history
-tests' windows of frames, the broad phase's box searches of a large mesh), one a thread at a
+thread); for batches of ``BATCH_FROM`` rows or more (the enclosure guard's point tests, the
+point-face mend, the support contact and its neighbour lists, face normals, the exact tests of face
+pairs), in as many slices as threads (``in_slices``, ``run``); for independent pieces of work (the
+history tests' windows of frames, the broad phase's box searches of a large mesh), one a thread at a
 time (``ordered``). NumPy and SciPy's trees release the GIL in their loops, and each row or piece
-reads only its own data, so the results are the same to the last bit. Set ``QUERY_WORKERS = 1``
-to hold a wrap to one thread, as the benchmark does for every method. Tests: tests/core/
+reads only its own data, so the results are the same to the last bit. Set ``QUERY_WORKERS = 1`` to
+hold a wrap to one thread, as the benchmark does for every method. Tests: tests/core/
 test_parallel.py, test_containment.py::test_point_tests_in_slices_on_threads_are_the_same.
 """
 
@@ -39,8 +40,18 @@ def threads() -> int:
 def slices(n: int) -> list[np.ndarray]:
     """``range(n)`` in order, in one slice below BATCH_FROM or on one thread, else in one slice
     per thread."""
+    return [np.arange(part.start, part.stop) for part in _spans(n)]
+
+
+def _spans(n: int) -> list[slice]:
+    """``slices(n)`` as ``slice`` objects (as ``np.array_split`` cuts: the first ones a row
+    longer)."""
     count = threads() if n >= BATCH_FROM else 1
-    return [np.arange(n)] if count <= 1 else np.array_split(np.arange(n), count)
+    if count <= 1:
+        return [slice(0, n)]
+    size, extra = divmod(n, count)
+    ends = [k * size + min(k, extra) for k in range(count + 1)]
+    return [slice(a, b) for a, b in zip(ends[:-1], ends[1:])]
 
 
 _ON_POOL = threading.local()   # .busy: this thread runs one of ``run``'s parts
@@ -51,10 +62,10 @@ def in_slices(fn, n: int):
     ``slices(n)`` (as ``slice`` objects: views, not copies), the results (an array, or a tuple of
     arrays) joined in order: the same as one call when each row's result reads only that row.
     Test: tests/core/test_parallel.py::test_a_wrap_on_threads_is_the_wrap_on_one."""
-    parts = slices(n)
+    parts = _spans(n)
     if len(parts) == 1:
-        return fn(slice(0, n))
-    found = run(fn, [slice(int(part[0]), int(part[-1]) + 1) for part in parts])
+        return fn(parts[0])
+    found = run(fn, parts)
     if isinstance(found[0], tuple):
         return tuple(np.concatenate(column) for column in zip(*found))
     return np.concatenate(found)
