@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from foil_testkit import clouds
+from foil_testkit.threads import recorded_runs
 from foil_addon.core.geometry import quality
 from foil_addon.core import wrap, FoilParams
 from foil_addon.core.geometry.closest import closest_on_triangles, squared_distances
@@ -310,10 +311,7 @@ def test_point_tests_in_slices_on_threads_are_the_same(monkeypatch):
     one = guard._test(x, np.arange(len(q)))
     monkeypatch.setattr(parallel, "QUERY_WORKERS", 3)
     monkeypatch.setattr(parallel, "BATCH_FROM", 1000)
-    slices = []
-    real = parallel.run
-    monkeypatch.setattr(parallel, "run",
-                        lambda fn, parts: slices.append(len(parts)) or real(fn, parts))
+    slices = recorded_runs(monkeypatch)
     three = guard._test(x, np.arange(len(q)))
     assert slices[0] == 3                  # the point tests, in one slice a thread
     np.testing.assert_array_equal(three.depth, one.depth)

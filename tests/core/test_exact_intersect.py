@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from foil_testkit.threads import recorded_runs
 from foil_addon.core.geometry.exact import orient2
 from foil_addon.core.geometry import parallel
 from foil_addon.core.geometry.intersect import (degenerate_by_sign, intersecting_faces,
@@ -169,9 +170,6 @@ def test_verdicts_in_slices_on_threads(monkeypatch):
     assert 0.05 < one.mean() < 0.95
     monkeypatch.setattr(parallel, "QUERY_WORKERS", 3)
     monkeypatch.setattr(parallel, "BATCH_FROM", 1000)
-    slices = []
-    real = parallel.run
-    monkeypatch.setattr(parallel, "run",
-                        lambda fn, parts: slices.append(len(parts)) or real(fn, parts))
+    slices = recorded_runs(monkeypatch)
     assert np.array_equal(pairs_intersect(V, F, pairs), one)
     assert slices == [3]

@@ -58,6 +58,7 @@ def test_a_wrap_on_threads_is_the_wrap_on_one(monkeypatch):
     last bit."""
     import numpy as np
     from foil_testkit import clouds
+    from foil_testkit.threads import recorded_runs
     from foil_addon.core import FoilParams, wrap
     points = clouds.l_prism(600).points
     params = FoilParams(target_vertices=900)
@@ -65,10 +66,7 @@ def test_a_wrap_on_threads_is_the_wrap_on_one(monkeypatch):
     one = wrap(points, params)
     monkeypatch.setattr(parallel, "QUERY_WORKERS", 3)
     monkeypatch.setattr(parallel, "BATCH_FROM", 40)
-    sliced = []
-    real = parallel.run
-    monkeypatch.setattr(parallel, "run",
-                        lambda fn, parts: sliced.append(len(parts)) or real(fn, parts))
+    sliced = recorded_runs(monkeypatch)
     three = wrap(points, params)
     assert sliced.count(3) > 100
     assert np.array_equal(three.vertices, one.vertices)

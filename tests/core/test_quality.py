@@ -1,11 +1,10 @@
 """Mesh validation: topology, exact self-intersection, winding numbers, distances, sampling."""
 
-import threading
-
 import numpy as np
 import pytest
 
 from foil_testkit import clouds
+from foil_testkit.threads import threads_calling
 from foil_addon.core.geometry.distance import point_triangle_sq
 from foil_addon.core.geometry.quality import (bbox_diagonal, chamfer_hausdorff, degenerate_faces,
                                      edge_topology, enclosure, has_self_intersection,
@@ -418,22 +417,10 @@ def test_broad_phase_searches_on_threads_yield_the_same_chunks(monkeypatch):
     assert len(one) >= 3 and sum(len(c) for c in one) > len(F)
     monkeypatch.setattr(parallel, "QUERY_WORKERS", 3)
     monkeypatch.setattr(parallel, "BATCH_FROM", 100)
-    threads = _threads_running(monkeypatch, intersect, "_overlapping")
+    threads = threads_calling(monkeypatch, intersect, "_overlapping")
     three = list(intersect.candidate_chunks(V, F))
     assert any(name.startswith("foil-batch") for name in threads)
     assert len(three) == len(one) and all(np.array_equal(a, b) for a, b in zip(three, one))
-
-
-def _threads_running(monkeypatch, module, name):
-    """The names of the threads that call ``module.name`` from now on."""
-    threads = []
-    real = getattr(module, name)
-
-    def recorded(*args, **kwargs):
-        threads.append(threading.current_thread().name)
-        return real(*args, **kwargs)
-    monkeypatch.setattr(module, name, recorded)
-    return threads
 
 
 def test_candidate_chunks_are_tested_in_even_batches():
@@ -500,7 +487,7 @@ def test_crossing_faces_in_frames_is_every_frame_tested_alone(monkeypatch):
         assert np.array_equal(crossing_faces_in_frames(frames, F, faces, window=window), alone)
     # two or three windows at once, one a thread
     from foil_addon.core.geometry import intersect, parallel
-    threads = _threads_running(monkeypatch, intersect, "_window_hits")
+    threads = threads_calling(monkeypatch, intersect, "_window_hits")
     for count in (2, 3):
         monkeypatch.setattr(parallel, "QUERY_WORKERS", count)
         for window in (1, 3):

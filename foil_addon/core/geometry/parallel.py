@@ -37,15 +37,9 @@ def threads() -> int:
     return (os.cpu_count() or 1) if QUERY_WORKERS < 0 else max(QUERY_WORKERS, 1)
 
 
-def slices(n: int) -> list[np.ndarray]:
-    """``range(n)`` in order, in one slice below BATCH_FROM or on one thread, else in one slice
-    per thread."""
-    return [np.arange(part.start, part.stop) for part in _spans(n)]
-
-
-def _spans(n: int) -> list[slice]:
-    """``slices(n)`` as ``slice`` objects (as ``np.array_split`` cuts: the first ones a row
-    longer)."""
+def slices(n: int) -> list[slice]:
+    """``range(n)`` in order as ``slice`` objects: one below BATCH_FROM or on one thread, else one
+    per thread (cut as ``np.array_split`` cuts: the first ones a row longer)."""
     count = threads() if n >= BATCH_FROM else 1
     if count <= 1:
         return [slice(0, n)]
@@ -58,11 +52,11 @@ _ON_POOL = threading.local()   # .busy: this thread runs one of ``run``'s parts
 
 
 def in_slices(fn, n: int):
-    """``fn(rows)`` for ``rows`` = slice(0, n), or on the threads for the rows of each of
-    ``slices(n)`` (as ``slice`` objects: views, not copies), the results (an array, or a tuple of
-    arrays) joined in order: the same as one call when each row's result reads only that row.
+    """``fn(rows)`` for each of ``slices(n)`` (views of the rows, not copies), on the threads if
+    there are several, the results (an array, or a tuple of arrays) joined in order: the same as
+    one call when each row's result reads only that row.
     Test: tests/core/test_parallel.py::test_a_wrap_on_threads_is_the_wrap_on_one."""
-    parts = _spans(n)
+    parts = slices(n)
     if len(parts) == 1:
         return fn(parts[0])
     found = run(fn, parts)

@@ -198,13 +198,9 @@ class Containment:
         frames = FaceFrames(x, self.level[0].faces)
         # A large batch in slices on several threads (each point's test reads only its row, so
         # the results are the same to the last bit); the queries then take one thread each.
-        parts = parallel.slices(len(p))
-        if len(parts) == 1:
-            depth, face, v = self._test_rows(x, p, tree, folded, frames, parallel.workers(len(p)))
-        else:
-            found = parallel.run(lambda rows: self._test_rows(x, p[rows], tree, folded, frames, 1),
-                                 parts)
-            depth, face, v = (np.concatenate(column) for column in zip(*found))
+        workers = 1 if len(p) >= parallel.BATCH_FROM else parallel.workers(len(p))
+        depth, face, v = parallel.in_slices(
+            lambda rows: self._test_rows(x, p[rows], tree, folded, frames, workers), len(p))
         self.nearest[ids] = v
         return Depths(depth, face)
 
