@@ -16,6 +16,8 @@ from scipy.spatial import cKDTree
 from ..geometry.vectors import norms
 
 STRING_NEIGHBOURS = 6
+TIE_TOLERANCE = 1e-9   # relative: neighbours this much farther than the k-th are tied with it
+TIE_WIDTH = 12         # neighbours looked at beyond the k-th where there is a tie at the cut
 MAX_OBSTACLES = 6_000_000
 
 
@@ -29,11 +31,30 @@ class Obstacles:
 
 
 def neighbour_strings(points: np.ndarray, k: int = STRING_NEIGHBOURS) -> np.ndarray:
-    """(s, 2) undirected edges of the symmetric k-nearest-neighbour graph, duplicates removed."""
-    k = min(k + 1, len(points))
-    _, idx = cKDTree(points).query(points, k=k)
-    rows = np.repeat(np.arange(len(points)), k - 1)
-    cols = idx[:, 1:].ravel()
+    """(s, 2) undirected edges of the symmetric k-nearest-neighbour graph, duplicates removed.
+
+    Neighbours as far as the k-th (within TIE_TOLERANCE) are all taken: a grid's or a box's equal
+    spacings would otherwise be cut by rounding, differently at each scale, and the same cloud in
+    millimetres and kilometres would rest on different strings
+    (tests/core/test_wrap.py::test_same_shape_in_millimetres_and_kilometres)."""
+    n = len(points)
+    tree = cKDTree(points)
+    width = min(k + 2, n)                     # the point itself, k neighbours, the next one
+    dist, idx = tree.query(points, k=width)
+    dist, idx = dist.reshape(n, -1), idx.reshape(n, -1)
+    kth = dist[:, min(k, n - 1)]
+    if width > k + 1:
+        tied = np.flatnonzero(dist[:, -1] <= kth * (1 + TIE_TOLERANCE))
+        if len(tied):                         # a tie at the cut: every neighbour in it
+            wide = min(k + 1 + TIE_WIDTH, n)
+            d_tied, i_tied = tree.query(points[tied], k=wide)
+            pad = wide - width
+            dist = np.hstack([dist, np.full((n, pad), np.inf)])
+            idx = np.hstack([idx, np.full((n, pad), n)])
+            dist[tied], idx[tied] = d_tied, i_tied
+    keep = dist <= kth[:, None] * (1 + TIE_TOLERANCE)
+    rows = np.repeat(np.arange(n), keep.sum(axis=1))
+    cols = idx[keep]
     pairs = np.sort(np.stack([rows, cols], axis=1), axis=1)
     pairs = pairs[pairs[:, 0] != pairs[:, 1]]
     return np.unique(pairs, axis=0)
