@@ -44,10 +44,10 @@ def test_repeated_points_are_the_cloud_of_their_distinct_points():
     distinct = _cloud(FIVE)
     assert np.array_equal(repeated.points, distinct.points)
     assert repeated.spacing == distinct.spacing > 0
-    assert np.array_equal(repeated.source, np.arange(5) * 200)          # first of each run
-    assert np.array_equal(repeated.merged_into, np.repeat(np.arange(5), 200))
-    assert distinct.source is None and distinct.merged_into is None        # nothing merged
-    assert np.array_equal(distinct.to_input_rows(np.array([-1, 3])), [-1, 3])
+    # Each point comes from the first row of its run; every row joins its run's point.
+    assert np.array_equal(repeated.source, distinct.to_input_rows(np.arange(5)) * 200)
+    assert np.array_equal(repeated.merged_into, np.repeat(repeated.merged_into[::200], 200))
+    assert np.array_equal(repeated.to_input_rows(repeated.merged_into[::200]), np.arange(5) * 200)
     _assert_finite_defaults(repeated)
 
 

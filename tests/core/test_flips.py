@@ -215,7 +215,7 @@ def test_the_point_search_in_chunks_finds_what_one_search_finds(monkeypatch):
     from foil_addon.core.model.sphere import initial_foil
     x, faces = initial_foil(400, np.zeros(3), 1.0)
     rng = np.random.default_rng(3)
-    x = x * (1.0 + 0.05 * rng.standard_normal(len(x)))[:, None]
+    x = x * (1.0 + 0.08 * rng.standard_normal(len(x)))[:, None]   # irregular: flips to make
     ends = np.array(sorted(edges(faces)))
     ends = ends[rng.random(len(ends)) < 0.4]
     points = 0.995 * (x[ends[:, 0]] + x[ends[:, 1]]) / 2     # just under some edges

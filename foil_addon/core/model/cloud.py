@@ -17,6 +17,8 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from ..geometry.spatial_order import morton_order
+
 MIN_DISTINCT_POINTS = 4
 MERGE_DISTANCE = 1e-6    # unit frame (box diagonal 1): about 16 float32 steps at the box's size
 
@@ -67,10 +69,15 @@ class Cloud:
             raise ValueError(f"points has only {len(source)} distinct point(s) (points closer than "
                              f"{MERGE_DISTANCE:g} of the bounding-box diagonal count as one); a "
                              f"closed foil needs at least {MIN_DISTINCT_POINTS}.")
-        if len(source) == len(unit):
+        unit = unit[source]
+        # Rows in space-filling-curve order (geometry/spatial_order.py): the guard's gathers.
+        order = morton_order(unit)
+        unit, source = unit[order], source[order]
+        rank = np.empty_like(order)
+        rank[order] = np.arange(len(order))
+        merged_into = rank[merged_into]
+        if np.array_equal(source, np.arange(len(points))):
             source = merged_into = None
-        else:
-            unit = unit[source]
         _refuse_a_line(unit)
         tree = cKDTree(unit)
         k = min(len(unit), 4)

@@ -6,6 +6,7 @@ import numpy as np
 from scipy.spatial import ConvexHull
 
 from ..geometry.mesh import orient_outward
+from ..geometry.spatial_order import morton_order
 
 
 def fibonacci_sphere(n: int) -> np.ndarray:
@@ -19,6 +20,7 @@ def fibonacci_sphere(n: int) -> np.ndarray:
 def initial_foil(n: int, centre: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
     """Vertices and outward-oriented faces of the lattice sphere of ``n`` points around ``centre``."""
     unit = fibonacci_sphere(n)
+    unit = unit[morton_order(unit)]     # numbered along a space-filling curve: the gathers
     faces = ConvexHull(unit).simplices.astype(np.int64)
     faces = orient_outward(unit, faces, np.zeros(3))
     return centre + radius * unit, faces
