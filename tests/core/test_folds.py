@@ -74,3 +74,29 @@ def test_a_step_that_turns_a_triangle_over_is_put_back():
     x, reverted = guard(old, new)
     np.testing.assert_array_equal(x, old)
     assert reverted.tolist() == [False] * 4 + [True] * 3
+
+
+def test_checks_of_the_moved_faces_put_back_what_whole_checks_do():
+    """A step's guard asked again after vertices moved (here also past their step, so that later
+    checks find folds too) looks only at the faces around what moved; each answer is a whole
+    check's, to the last bit."""
+    from foil_addon.core.geometry.mesh import Topology, edge_face_pairs, face_edge_index
+    from foil_addon.core.model.sphere import initial_foil
+    x_old, faces = initial_foil(400, np.zeros(3), 1.0)
+    topo = Topology.from_faces(faces, len(x_old))
+    edge_faces = edge_face_pairs(face_edge_index(topo), len(topo.edges))
+    rng = np.random.default_rng(8)
+    x = x_old + rng.normal(scale=0.06, size=x_old.shape)     # about half an edge
+    step, whole = x.copy(), x.copy()
+    guard = folds.FoldGuard(x_old, faces, edge_faces)
+    later = 0
+    for check in range(5):
+        got, expected = guard.guard(step), folds.fold_guard(x_old, whole, faces, edge_faces)
+        np.testing.assert_array_equal(step, whole)
+        np.testing.assert_array_equal(got, expected)
+        later += int(got.sum()) if check else 0
+        moved = np.flatnonzero(rng.random(len(x)) < 0.3)
+        share = rng.choice([0.5, 2.0], len(moved))[:, None]
+        for y in (step, whole):
+            y[moved] = x_old[moved] + share * (y[moved] - x_old[moved])
+    assert later > 0

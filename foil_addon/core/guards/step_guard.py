@@ -13,7 +13,7 @@ from ..constraints.contact import SAME_SHEET_COS
 from ..geometry.mesh import face_normals_areas
 from .containment import Containment
 from .crossings import CLOSE_EDGES, close_face_pairs, crossing_guard
-from .folds import fold_guard
+from .folds import FoldGuard
 
 GUARD_PASSES = 3   # alternations of the sheet guards (folds, crossings) and the enclosure guard
 
@@ -26,11 +26,12 @@ def guard_step(level, containment: Containment, x_old: np.ndarray, x: np.ndarray
     around, radius = level.around, CLOSE_EDGES * mean_edge
     close = close_face_pairs(x, topo, around, radius, x_old, level.clearance)   # once a step
     mark_crowded(x, topo.faces, close, crowded)
+    folds = FoldGuard(x_old, topo.faces, edge_faces)
 
     def sheet_guards(moved):
         """``moved``: the vertices put back since the last crossing test (None: all), the only
         ones whose faces can have come to cross."""
-        folded = fold_guard(x_old, x, topo.faces, edge_faces)
+        folded = folds.guard(x)
         crossed = crossing_guard(x_old, x, topo, around, radius, close,
                                  None if moved is None else moved | folded, level.clearance)
         return folded | crossed
