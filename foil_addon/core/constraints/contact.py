@@ -178,7 +178,8 @@ def snap(x: np.ndarray, fixed: np.ndarray, snapped_point: np.ndarray, taken: np.
     free = np.flatnonzero(~fixed)
     if len(free) == 0:
         return 0
-    dist, local = tree.query(x[free], k=1, distance_upper_bound=tolerance)
+    dist, local = tree.query(x[free], k=1, distance_upper_bound=tolerance,
+                             workers=parallel.workers(len(free)))
     hit = np.isfinite(dist)
     if not hit.any():
         return 0

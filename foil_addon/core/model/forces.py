@@ -64,7 +64,8 @@ def stiffness_decay(x: np.ndarray, topo: Topology, fixed: np.ndarray, spacing: f
     """
     if strength == 0 or not fixed.any():
         return np.ones(len(topo.edges))
-    r, _ = parallel.step_tree(x[fixed]).query(x, k=1, distance_upper_bound=radius)
+    r, _ = parallel.step_tree(x[fixed]).query(x, k=1, distance_upper_bound=radius,
+                                              workers=parallel.workers(len(x)))
     r = np.minimum(r, radius)
     r_edge = 0.5 * (r[topo.edges[:, 0]] + r[topo.edges[:, 1]])
     return 1.0 / (1.0 + strength * r_edge / spacing)
