@@ -1,4 +1,5 @@
-"""The input cloud as the simulation sees it: validated, scaled to unit diagonal, merged, indexed.
+"""The input cloud as the simulation sees it: validated, scaled to unit diagonal, merged, indexed,
+in space-filling-curve order (``geometry/spatial_order``).
 
 Points that coincide (a scanner's repeated returns) or lie closer than MERGE_DISTANCE are merged
 before anything is derived from the spacing: a cloud of 5 points each given 200 times is the cloud
@@ -55,8 +56,8 @@ class Cloud:
     spacing: float          # mean nearest-neighbour distance (unit frame), after the merge
     local_spacing: np.ndarray  # (N,) distance to the 3rd neighbour: how sparse it is here
     source: np.ndarray | None = None       # (N,) the input row each point was taken from,
-    merged_into: np.ndarray | None = None  # (rows,) the point each input row joined (None: none
-                                           # merged, the identity, kept off the memory budget)
+    merged_into: np.ndarray | None = None  # (rows,) the point each input row joined (None, and
+                                           # source None: the identity, kept off the budget)
 
     @classmethod
     def from_points(cls, points: np.ndarray) -> "Cloud":
