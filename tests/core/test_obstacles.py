@@ -1,4 +1,4 @@
-"""The strings between neighbouring points: the k nearest, and every neighbour tied with the k-th."""
+"""The strings between neighbouring points: the k nearest, ties at the k-th taken by index."""
 
 import itertools
 
@@ -13,13 +13,17 @@ def _lengths(points, strings):
     return np.round(np.linalg.norm(points[strings[:, 0]] - points[strings[:, 1]], axis=1), 6)
 
 
-def test_neighbours_tied_with_the_kth_are_all_strung():
+def test_neighbours_tied_at_the_kth_are_taken_by_index():
     # Each corner has 3 neighbours at 2 and 3 at 2.83: with k = 4 the cut falls among the second
-    # three, so all of them are taken: the 12 edges and the 12 face diagonals, no space diagonal.
-    strings = neighbour_strings(CUBE, k=4)
-    lengths = _lengths(CUBE, strings)
-    assert len(strings) == 24
-    assert sorted(set(lengths)) == [2.0, round(2 * np.sqrt(2), 6)]
+    # three, and the one of lowest index is taken.
+    strings = {tuple(s) for s in neighbour_strings(CUBE, k=4)}
+    gaps = np.round(np.linalg.norm(CUBE[:, None] - CUBE[None], axis=2), 6)
+    for i in range(len(CUBE)):
+        edges = np.flatnonzero(gaps[i] == 2.0)
+        diagonal = np.flatnonzero(gaps[i] == round(2 * np.sqrt(2), 6)).min()
+        for j in (*edges, diagonal):
+            assert tuple(sorted((i, int(j)))) in strings
+    assert not any(gaps[i, j] > 2.9 for i, j in strings)       # no space diagonal
 
 
 def test_the_strings_of_a_symmetric_cloud_are_the_same_at_any_scale():

@@ -16,7 +16,7 @@ from scipy.spatial import cKDTree
 from ..geometry.vectors import norms
 
 STRING_NEIGHBOURS = 6
-TIE_TOLERANCE = 1e-9   # relative: neighbours this much farther than the k-th are tied with it
+TIE_DECIMALS = 12      # distances equal to this many decimals (unit frame) are tied
 TIE_WIDTH = 12         # neighbours looked at beyond the k-th where there is a tie at the cut
 MAX_OBSTACLES = 6_000_000
 
@@ -33,28 +33,25 @@ class Obstacles:
 def neighbour_strings(points: np.ndarray, k: int = STRING_NEIGHBOURS) -> np.ndarray:
     """(s, 2) undirected edges of the symmetric k-nearest-neighbour graph, duplicates removed.
 
-    Neighbours as far as the k-th (within TIE_TOLERANCE) are all taken: a grid's or a box's equal
-    spacings would otherwise be cut by rounding, differently at each scale, and the same cloud in
-    millimetres and kilometres would rest on different strings
+    Where neighbours tie at the k-th distance (a grid's or a box's equal spacings), the lower
+    indices are taken: the cloud's rows are in curve order, the same at any scale, whereas the
+    k-d tree's choice among ties follows rounding, which differs with scale
     (tests/core/test_wrap.py::test_same_shape_in_millimetres_and_kilometres)."""
     n = len(points)
     tree = cKDTree(points)
     width = min(k + 2, n)                     # the point itself, k neighbours, the next one
     dist, idx = tree.query(points, k=width)
     dist, idx = dist.reshape(n, -1), idx.reshape(n, -1)
-    kth = dist[:, min(k, n - 1)]
     if width > k + 1:
-        tied = np.flatnonzero(dist[:, -1] <= kth * (1 + TIE_TOLERANCE))
-        if len(tied):                         # a tie at the cut: every neighbour in it
+        level = np.round(dist, TIE_DECIMALS)  # unit frame: equal to 1e-12 is a tie
+        tied = np.flatnonzero(level[:, k] == level[:, k + 1])
+        if len(tied):                         # a tie at the cut: every neighbour in it, by index
             wide = min(k + 1 + TIE_WIDTH, n)
             d_tied, i_tied = tree.query(points[tied], k=wide)
-            pad = wide - width
-            dist = np.hstack([dist, np.full((n, pad), np.inf)])
-            idx = np.hstack([idx, np.full((n, pad), n)])
-            dist[tied], idx[tied] = d_tied, i_tied
-    keep = dist <= kth[:, None] * (1 + TIE_TOLERANCE)
-    rows = np.repeat(np.arange(n), keep.sum(axis=1))
-    cols = idx[keep]
+            order = np.lexsort((i_tied, np.round(d_tied, TIE_DECIMALS)), axis=-1)
+            idx[tied] = np.take_along_axis(i_tied, order, axis=1)[:, :width]
+    rows = np.repeat(np.arange(n), min(k, width - 1))
+    cols = idx[:, 1:k + 1].ravel()
     pairs = np.sort(np.stack([rows, cols], axis=1), axis=1)
     pairs = pairs[pairs[:, 0] != pairs[:, 1]]
     return np.unique(pairs, axis=0)
