@@ -22,6 +22,7 @@ from scipy.spatial import cKDTree
 
 from . import parallel
 from .exact import orient, orient2
+from .fans import single_sheet_fans
 from .tritri import (plane_values, projection_axis, segment_triangle, separated,
                      triangles_intersect)
 
@@ -166,15 +167,18 @@ def _shared_corners(Fi: np.ndarray, Fj: np.ndarray) -> tuple[np.ndarray, np.ndar
     return in_j, in_i
 
 
-def pairs_intersect(V: np.ndarray, F: np.ndarray, pairs: np.ndarray) -> np.ndarray:
-    """Exact verdict for each candidate pair, taking shared vertices into account. A large batch
-    is tested in slices on threads (``parallel.in_slices``): each verdict reads only its own
-    pair, so the verdicts are the same. Test: test_exact_intersect.py::
-    test_verdicts_in_slices_on_threads."""
-    return parallel.in_slices(lambda rows: _pairs_intersect(V, F, pairs[rows]), len(pairs))
+def pairs_intersect(V: np.ndarray, F: np.ndarray, pairs: np.ndarray,
+                    single_sheet: np.ndarray | None = None) -> np.ndarray:
+    """Exact verdict for each candidate pair, taking shared vertices into account.
+    ``single_sheet``: ``fans.single_sheet_fans(V, F)``, if known; faces sharing only such a
+    vertex are apart without a test. A large batch is tested in slices on threads
+    (``parallel.in_slices``): each verdict reads only its own pair, so the verdicts are the same.
+    Test: test_exact_intersect.py::test_verdicts_in_slices_on_threads."""
+    return parallel.in_slices(lambda rows: _pairs_intersect(V, F, pairs[rows], single_sheet),
+                              len(pairs))
 
 
-def _pairs_intersect(V, F, pairs):
+def _pairs_intersect(V, F, pairs, single_sheet=None):
     """``pairs_intersect`` on one thread."""
     Fi, Fj = F[pairs[:, 0]], F[pairs[:, 1]]
     in_j, in_i = _shared_corners(Fi, Fj)   # vertex k of face i is also in face j, and back
@@ -184,9 +188,13 @@ def _pairs_intersect(V, F, pairs):
     if len(sel):
         out[sel] = triangles_intersect(V[Fi[sel]], V[Fj[sel]])    # touching counts
     sel = np.flatnonzero(shared == 1)
+    ki = np.argmax(in_j[sel], axis=1)
+    if single_sheet is not None and len(sel):
+        fold = ~single_sheet[Fi[sel, ki]]     # the others meet only at that vertex
+        sel, ki = sel[fold], ki[fold]
     if len(sel):
         # Rotate each face so that the shared vertex comes first; test the opposite edges.
-        ki, kj = np.argmax(in_j[sel], axis=1), np.argmax(in_i[sel], axis=1)
+        kj = np.argmax(in_i[sel], axis=1)
         rot = (np.arange(3)[None, :] + np.stack([ki, kj])[..., None]) % 3
         Ti = V[np.take_along_axis(Fi[sel], rot[0], axis=1)]
         Tj = V[np.take_along_axis(Fj[sel], rot[1], axis=1)]
@@ -248,10 +256,11 @@ def self_intersections(V, F, max_pairs: int | None = None) -> np.ndarray:
     if len(F) < 2:
         return np.zeros((0, 2), dtype=np.int64)
     ok = ~degenerate_by_sign(V, F)
+    single_sheet = single_sheet_fans(V, F)
     found = [np.zeros((0, 2), dtype=np.int64)]
     total = 0
     for chunk in _batches(candidate_chunks(V, F, np.flatnonzero(ok)), _CHUNK):
-        hit = chunk[pairs_intersect(V, F, chunk)]
+        hit = chunk[pairs_intersect(V, F, chunk, single_sheet)]
         found.append(hit)
         total += len(hit)
         if max_pairs is not None and total >= max_pairs:
