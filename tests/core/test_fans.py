@@ -69,3 +69,14 @@ def test_verdicts_with_and_without_the_fans_agree_on_a_crumpled_sphere():
     plain = pairs_intersect(V, F, pairs)
     assert plain[shared == 1].any()          # some faces meeting at one vertex do cross
     assert np.array_equal(pairs_intersect(V, F, pairs, sheet), plain)
+
+
+def test_fans_looked_at_only_where_asked_are_those_of_the_whole_mesh():
+    V, F = icosphere(2)
+    V = V + np.random.default_rng(2).normal(0.0, 0.08, V.shape)
+    whole = single_sheet_fans(V, F)
+    at = np.arange(0, len(V), 3)
+    local = single_sheet_fans(V, F, at)
+    assert np.array_equal(local[at], whole[at])
+    assert not np.delete(local, at).any()
+    assert whole[at].any() and not whole[at].all()

@@ -76,6 +76,14 @@ def test_triangle_distances_match_dense_sampling():
     assert np.abs(got[~hit] - sampled[~hit]).max() < 0.05     # and close to it
 
 
+def test_triangle_distances_in_batches_are_those_of_each_pair():
+    rng = np.random.default_rng(4)
+    P, Q = rng.random((600, 3, 3)), rng.random((600, 3, 3)) + [0.8, 0.0, 0.0]
+    one_by_one = [triangle_distances(p[None], q[None])[0] for p, q in zip(P, Q)]
+    assert np.array_equal(triangle_distances(P, Q), one_by_one)
+    assert triangle_distances(P[:0], Q[:0]).shape == (0,)
+
+
 def test_pair_gaps_are_a_bound_where_they_say_inf():
     x, topo, first = _two_sheets(1e-3)
     faces = topo.faces

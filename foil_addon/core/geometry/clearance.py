@@ -11,6 +11,7 @@ from .tritri import separated
 from .vectors import dot as _dot
 
 _NEXT = [1, 2, 0]
+_PAIRS = 256     # triangle pairs a batch of distances
 
 
 def segment_distances_sq(p1, q1, p2, q2) -> np.ndarray:
@@ -31,16 +32,25 @@ def segment_distances_sq(p1, q1, p2, q2) -> np.ndarray:
 
 def triangle_distances(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
     """Distances between triangles P[i] and Q[i] (N, 3, 3) that do not intersect: the least of
-    each corner to the other triangle and of each edge to each edge (float)."""
-    best = np.full(len(P), np.inf)
-    for A, B in ((P, Q), (Q, P)):
-        for k in range(3):
-            np.minimum(best, point_triangle_sq(A[:, k], B[:, 0], B[:, 1], B[:, 2]), out=best)
-    for i in range(3):
-        for j in range(3):
-            np.minimum(best, segment_distances_sq(P[:, i], P[:, _NEXT[i]], Q[:, j],
-                                                  Q[:, _NEXT[j]]), out=best)
-    return np.sqrt(best)
+    each corner to the other triangle and of each edge to each edge (float). The six corner
+    queries and the nine edge pairs go in one batch each, of up to _PAIRS pairs: the crossing
+    guard asks for a few dozen at a time, where fifteen batches cost their calls (40 pairs:
+    0.34 against 1.1 ms), and larger batches outgrow the cache."""
+    return np.concatenate([_triangle_distances(P[s:s + _PAIRS], Q[s:s + _PAIRS])
+                           for s in range(0, len(P), _PAIRS)] or [np.zeros(0)])
+
+
+def _triangle_distances(P, Q):
+    n = len(P)
+    corners = np.concatenate([P.transpose(1, 0, 2), Q.transpose(1, 0, 2)]).reshape(-1, 3)
+    faces = [np.tile(T[:, k], (3, 1)) for T in (Q, P) for k in range(3)]
+    faces = [np.concatenate(faces[k::3]) for k in range(3)]     # Q for P's corners, then P
+    best = point_triangle_sq(corners, *faces).reshape(6, n).min(axis=0)
+    i, j = np.repeat(np.arange(3), 3), np.tile(np.arange(3), 3)
+    ends = [P[:, i], P[:, np.take(_NEXT, i)], Q[:, j], Q[:, np.take(_NEXT, j)]]
+    ends = [e.transpose(1, 0, 2).reshape(-1, 3) for e in ends]
+    edges = segment_distances_sq(*ends).reshape(9, n).min(axis=0)
+    return np.sqrt(np.minimum(best, edges))
 
 
 def clear_by(V: np.ndarray, F: np.ndarray, pairs: np.ndarray,

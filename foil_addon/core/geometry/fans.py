@@ -26,13 +26,18 @@ SIGN_MARGIN = 1e-9   # a projected corner counts as turned the fan's way beyond 
 _UNDERFLOW = 16.0 * np.finfo(np.float64).tiny
 
 
-def single_sheet_fans(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+def single_sheet_fans(V: np.ndarray, F: np.ndarray, at: np.ndarray | None = None) -> np.ndarray:
     """(len(V),) bool: vertices whose fan covers the plane around them once, seen along their
-    area-weighted normal. A vertex of no face is False. Coordinates in columns, each face's
-    corners gathered once: gathering (n, 3) rows for every corner took twice the time."""
+    area-weighted normal. A vertex of no face is False; with ``at`` (vertex ids), only those
+    are looked at (the others False). Coordinates in columns, each face's corners gathered
+    once: gathering (n, 3) rows for every corner took twice the time."""
     V = np.asarray(V, dtype=np.float64)
     F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
     n = len(V)
+    if at is not None:
+        wanted = np.zeros(n, dtype=bool)
+        wanted[at] = True
+        return wanted & single_sheet_fans(V, F[wanted[F].any(axis=1)])
     if len(F) == 0:
         return np.zeros(n, dtype=bool)
     columns = [np.ascontiguousarray(V[:, k]) for k in range(3)]

@@ -29,7 +29,8 @@ from .tritri import (plane_values, projection_axis, segment_triangle, separated,
 _CHUNK = 100_000  # pairs per exact test batch
 _BROAD_CAP = 4_000_000  # candidate pairs per broad-phase piece
 _MAX_BINS = 8
-_PROBES = 512  # faces whose neighbours are counted to estimate a search's pairs
+_PROBES = 512
+FANS_FROM = 1000  # pairs sharing one vertex from which their fans are looked at first  # faces whose neighbours are counted to estimate a search's pairs
 
 
 def _slack(lo: np.ndarray, hi: np.ndarray) -> float:
@@ -189,6 +190,8 @@ def _pairs_intersect(V, F, pairs, single_sheet=None):
         out[sel] = triangles_intersect(V[Fi[sel]], V[Fj[sel]])    # touching counts
     sel = np.flatnonzero(shared == 1)
     ki = np.argmax(in_j[sel], axis=1)
+    if single_sheet is None and len(sel) >= FANS_FROM:
+        single_sheet = single_sheet_fans(V, F, Fi[sel, ki])
     if single_sheet is not None and len(sel):
         fold = ~single_sheet[Fi[sel, ki]]     # the others meet only at that vertex
         sel, ki = sel[fold], ki[fold]
