@@ -45,6 +45,7 @@ CONVERGENCE_WINDOW = 20    # the epsilon test also accepts a mean step over this
 LANDING_WINDOW = 8         # a landed floating level's drift test looks back this many iterations,
 LANDING_EPSILON = 2.0      # at this many times the floating level's epsilon: it rests on the
                            # shape it floated to, and the next level refines it (docs/design.md)
+LANDED_SNAPS = 1e-3        # snaps a step, per vertex, that still let a landed level meet its test
 SETTLE_AFTER = 40          # iterations into the finest level after which the step cap decays,
 SETTLE_AFTER_LANDING = 15  # the same after a floating level (contact.floats), which landed on the
                            # cloud: the finest level starts within about half an edge of it
@@ -291,7 +292,11 @@ class FoilSimulation(TopologyChanges, Reporting):
         floating = self._floats()
         if self._dense_level:        # it prepares the next level, from the air if it floats
             level_epsilon *= COARSE_EPSILON * (LANDING_EPSILON if self._landed else 1.0)
-        settled = (min(displacement, drift) < level_epsilon and snapped == 0
+        # A landed level's last vertices come onto the points one by one: a trickle of snaps
+        # (3-9 a step of the 200k bunny's 31,000 vertices, for 30 iterations after its drift
+        # met the test) does not hold it; the next level snaps anew.
+        snaps_allowed = LANDED_SNAPS * len(self.state.x) if self._landed else 0
+        settled = (min(displacement, drift) < level_epsilon and snapped <= snaps_allowed
                    and not self.containment.undone)
         if settled and floating:   # it lands: on at contact_thickness until it meets the test again
             self._landed, self._window, settled = True, [], False

@@ -104,3 +104,24 @@ def test_only_a_coarse_level_over_a_cloud_denser_than_itself_ends_early(monkeypa
     assert not contact.level_is_dense(len(sparse), FoilSimulation(sparse).plan, 0)
     assert (_first_level_iterations(monkeypatch, sparse, 4.0)
             == _first_level_iterations(monkeypatch, sparse, 1.0))
+
+
+def _ends_with_snaps(snapped: int, landed: bool, subdivisions: int = 1) -> tuple[bool, int]:
+    """Whether a still step with ``snapped`` new snaps ends the first level (floating unless it
+    is the finest), and how many vertices it has."""
+    sim = FoilSimulation(clouds.l_prism(8000),
+                         FoilParams(resolution=1200, subdivisions=subdivisions))
+    sim._landed = landed
+    n = len(sim.state.x)
+    sim._advance(0.0, 0.0, snapped, 0.1)
+    return sim.level_index > 0 or sim.done, n
+
+
+def test_a_landed_level_is_not_held_by_a_trickle_of_snaps():
+    """Its last vertices come onto the points one by one; the next level snaps anew. More snaps
+    than LANDED_SNAPS a vertex, or any snap on a level that has not landed, still hold it."""
+    ended, n = _ends_with_snaps(1, landed=True)
+    assert ended and 1 <= simulation.LANDED_SNAPS * n < 2
+    assert not _ends_with_snaps(2, landed=True)[0]
+    assert not _ends_with_snaps(1, landed=False, subdivisions=0)[0]     # the finest level
+    assert _ends_with_snaps(0, landed=False, subdivisions=0)[0]
