@@ -53,6 +53,9 @@ SETTLE_DECAY = 0.35        # by this factor per iteration: contacts that chatter
                            # and the foil settles closer to the points than it does at full step
                            # (docs/design.md, "Coming to rest", has the figures)
 SETTLE_SMOOTHING_REACH = 1.0  # edges: foil this close to a cloud point smooths with the cap too
+FAR_MOVES = 4.0            # in the settle, a move farther than that from every point counts this
+                           # many times less in the epsilon test: nothing holds the foil there,
+                           # the smoothing only evens it (the 20k bunny's last 3 iterations)
 STEP_CAP = 0.25            # mean edges: the most a vertex moves in one step (no jump past a contact)
 MEND_REACH, MEND_CAP = 2.0, 0.25  # mean edges: the finest level's point-face contact
 ENCLOSURE_ALLOWANCE = 1e-4  # unit frame: a point this little outside the foil counts as on it
@@ -260,8 +263,9 @@ class FoilSimulation(TopologyChanges, Reporting):
         return reverted, int(undone.sum())
 
     def _commit(self, x, s: _Step, normals, touched, reverted) -> tuple[float, float]:
-        """The step's velocities and positions; returns the largest displacement and the drift
-        (the mean step over the convergence window) for the epsilon test."""
+        """The step's velocities and positions; returns the largest displacement (in the settle,
+        far moves count FAR_MOVES times less) and the drift (the mean step over the convergence
+        window) for the epsilon test."""
         st = self.state
         st.v = (x - s.x_old) / self.level.dt
         # Contacts are inelastic: a vertex pushed out keeps no normal velocity, else it bounces off
@@ -269,7 +273,10 @@ class FoilSimulation(TopologyChanges, Reporting):
         vn = np.einsum("ij,ij->i", st.v[touched], normals[touched])
         st.v[touched] -= vn[:, None] * normals[touched]
         st.v[st.fixed | reverted] = 0.0
-        displacement = float(norms(x - s.x_old).max())
+        moves = norms(x - s.x_old)
+        if s.settling < 1.0:     # test: test_wrap.py::test_the_settle_counts_far_moves_at_a_quarter
+            moves[self._far_from_points(x, s.mean_edge)] /= FAR_MOVES
+        displacement = float(moves.max())
         st.x = x
         window = LANDING_WINDOW if self._landed else CONVERGENCE_WINDOW   # landing empties it
         self._window.append(x.copy())
@@ -372,10 +379,14 @@ class FoilSimulation(TopologyChanges, Reporting):
         between a sparse cloud's pins), where it only evens the triangles."""
         if settling >= 1.0:
             return settling
+        return np.where(self._far_from_points(x, mean_edge), 1.0, settling)[:, None]
+
+    def _far_from_points(self, x, mean_edge) -> np.ndarray:
+        """(n,) vertices farther than SETTLE_SMOOTHING_REACH edges from every cloud point."""
         gap, _ = self.level.obstacles.real_tree.query(
             x, distance_upper_bound=SETTLE_SMOOTHING_REACH * mean_edge,
             workers=parallel.workers(len(x)))
-        return np.where(np.isfinite(gap), settling, 1.0)[:, None]
+        return ~np.isfinite(gap)
 
     def _settling(self) -> float:
         """1, or a factor that decays once the finest level has run SETTLE_AFTER iterations

@@ -323,3 +323,26 @@ def test_the_kept_stiffness_decay_follows_the_snaps():
     sim.state.let_go(sim.state.fixed.copy())       # in place: the same positions
     same_as_fresh()
     assert not np.array_equal(sim._edge_stiffness(rest), before)
+
+
+def _tested_move(settling: float, onto_point: bool) -> float:
+    """The displacement the epsilon test reads when vertex 0 alone moves 1e-3, starting on a
+    cloud point or where the initial sphere has it (far from every point)."""
+    sim = FoilSimulation(clouds.sphere(500).points)
+    s = sim._begin()
+    if onto_point:
+        s.x_old[0] = sim.level.obstacles.real[0]
+    x = s.x_old.copy()
+    x[0, 0] += 1e-3
+    none = np.zeros(len(x), dtype=bool)
+    moved, _ = sim._commit(x, s._replace(settling=settling), np.zeros_like(x), none, none)
+    return moved
+
+
+def test_the_settle_counts_far_moves_at_a_quarter():
+    """Far from every point nothing holds the foil and the smoothing only evens it: in the
+    settle its moves count FAR_MOVES times less; near a point, and before the settle, in full."""
+    from foil_addon.core.simulation import FAR_MOVES
+    assert _tested_move(0.5, onto_point=False) == pytest.approx(1e-3 / FAR_MOVES)
+    assert _tested_move(0.5, onto_point=True) == pytest.approx(1e-3)
+    assert _tested_move(1.0, onto_point=False) == pytest.approx(1e-3)
