@@ -53,9 +53,9 @@ SETTLE_DECAY = 0.35        # by this factor per iteration: contacts that chatter
                            # and the foil settles closer to the points than it does at full step
                            # (docs/design.md, "Coming to rest", has the figures)
 SETTLE_SMOOTHING_REACH = 1.0  # edges: foil this close to a cloud point smooths with the cap too
-FAR_MOVES = 4.0            # in the settle, a move farther than that from every point counts this
-                           # many times less in the epsilon test: nothing holds the foil there,
-                           # the smoothing only evens it (the 20k bunny's last 3 iterations)
+FAR_MOVES = 4.0            # in the settle, a move farther than SETTLE_SMOOTHING_REACH from every
+                           # point counts this many times less in the epsilon test: nothing holds
+                           # the foil there, the smoothing only evens it (docs/design.md)
 STEP_CAP = 0.25            # mean edges: the most a vertex moves in one step (no jump past a contact)
 MEND_REACH, MEND_CAP = 2.0, 0.25  # mean edges: the finest level's point-face contact
 ENCLOSURE_ALLOWANCE = 1e-4  # unit frame: a point this little outside the foil counts as on it

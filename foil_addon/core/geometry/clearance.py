@@ -35,7 +35,7 @@ def triangle_distances(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
     each corner to the other triangle and of each edge to each edge (float). The six corner
     queries and the nine edge pairs go in one batch each, of up to _PAIRS pairs: the crossing
     guard asks for a few dozen at a time, where fifteen batches cost their calls (40 pairs:
-    0.34 against 1.1 ms), and larger batches outgrow the cache."""
+    0.23 against 1.06 ms), and larger batches outgrow the cache."""
     return np.concatenate([_triangle_distances(P[s:s + _PAIRS], Q[s:s + _PAIRS])
                            for s in range(0, len(P), _PAIRS)] or [np.zeros(0)])
 

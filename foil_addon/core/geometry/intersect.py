@@ -29,8 +29,8 @@ from .tritri import (plane_values, projection_axis, segment_triangle, separated,
 _CHUNK = 100_000  # pairs per exact test batch
 _BROAD_CAP = 4_000_000  # candidate pairs per broad-phase piece
 _MAX_BINS = 8
-_PROBES = 512
-FANS_FROM = 1000  # pairs sharing one vertex from which their fans are looked at first  # faces whose neighbours are counted to estimate a search's pairs
+_PROBES = 512  # faces whose neighbours are counted to estimate a search's pairs
+FANS_FROM = 1000  # pairs sharing one vertex from which their fans are looked at first
 
 
 def _slack(lo: np.ndarray, hi: np.ndarray) -> float:
@@ -171,8 +171,9 @@ def _shared_corners(Fi: np.ndarray, Fj: np.ndarray) -> tuple[np.ndarray, np.ndar
 def pairs_intersect(V: np.ndarray, F: np.ndarray, pairs: np.ndarray,
                     single_sheet: np.ndarray | None = None) -> np.ndarray:
     """Exact verdict for each candidate pair, taking shared vertices into account.
-    ``single_sheet``: ``fans.single_sheet_fans(V, F)``, if known; faces sharing only such a
-    vertex are apart without a test. A large batch is tested in slices on threads
+    ``single_sheet``: ``fans.single_sheet_fans(V, F)``, if known (else, once FANS_FROM pairs or
+    more share one vertex, the fans of those vertices are looked at here); faces sharing only
+    such a vertex are apart without a test. A large batch is tested in slices on threads
     (``parallel.in_slices``): each verdict reads only its own pair, so the verdicts are the same.
     Test: test_exact_intersect.py::test_verdicts_in_slices_on_threads."""
     return parallel.in_slices(lambda rows: _pairs_intersect(V, F, pairs[rows], single_sheet),
