@@ -18,6 +18,7 @@ import pytest
 
 from blhelpers import FOIL_OT_wrap_modal_probe, fake_event, mesh_object, probe  # noqa: F401
 from foil_testkit import clouds
+from foil_addon.api import playback_indices
 from foil_addon.ops_wrap import TIMER_INTERVAL
 
 TICK_BOUND = 0.050   # seconds the main thread may spend in the add-on per tick
@@ -25,7 +26,7 @@ TICK_BOUND = 0.050   # seconds the main thread may spend in the add-on per tick
 
 @pytest.fixture(scope="module")
 def cloud20k():
-    # the benchmark's 20k L prism: ~200 iterations over 3 levels, as many shape keys to write
+    # the benchmark's 20k L prism: ~100 iterations over 3 levels, a shape key each to write
     return np.asarray(clouds.l_prism(n=20_000, seed=7).points)
 
 
@@ -73,7 +74,9 @@ def test_main_thread_ticks_stay_short_through_a_20k_wrap(probe, cloud20k):
         print(f"  {kind}: {len(times)} ticks, max {1e3 * max(times, default=0):.1f} ms")
     assert ret == {"FINISHED"} and "Cloud_foil" in bpy.data.objects
     foil = bpy.data.objects["Cloud_foil"]
-    assert len(foil.data.shape_keys.key_blocks) > 100
+    # a shape key (beside the Basis) for each iteration recorded: every one, from 0 to the last
+    recorded = playback_indices(job.sim.recorder.stats["iteration"])
+    assert len(foil.data.shape_keys.key_blocks) == len(recorded) + 1 == job.sim.iteration + 2
     assert statistics.median(ticks) <= TICK_BOUND
     assert np.percentile(ticks, 95) <= TICK_BOUND
     assert status.progress == 1.0 and max(progress) < 1.0
