@@ -19,14 +19,15 @@ from .model.levels import Plan, planned_vertices
 
 # Iterations a level takes, from the finest back (the last entry stands for every coarser level):
 # medians of bench/bench_levels.py on the benchmark's clean clouds, in bench/results/levels/. Over
-# the 8 clouds at 2k (2 levels, resting on the points): the finest 33-50 (median 48.5), the
-# coarse 7-57 (47.5; it ends at 4 times its epsilon, contact.level_is_dense). Over the 6 at 20k
-# (3 levels, the coarse ones floating, contact.floats): the finest 22-26 (22.5: it starts on the
-# shape the level before landed on), the one before 15-41 (28.5), the first 7-64 (49.5).
+# the 8 clouds at 2k (2 levels, resting on the points): the finest 33-45 (median 45: the settle
+# ends it, simulation.SETTLED_CAP), the coarse 7-57 (47.5; it ends at 4 times its epsilon,
+# contact.level_is_dense). Over the 6 at 20k (3 levels, the coarse ones floating,
+# contact.floats): the finest 19-20 (19: it starts on the shape the level before landed on),
+# the one before 14-40 (21.5), the first 7-65 (50).
 # ``--replay`` shows how far the fraction strays from the share of time spent; it lags on runs
 # much shorter than typical and jumps to 1 at their end.
-TYPICAL_RESTING = (48, 48)
-TYPICAL_AFLOAT = (22, 29, 50)
+TYPICAL_RESTING = (45, 48)
+TYPICAL_AFLOAT = (19, 22, 50)
 # The time per iteration of one level to the next (about 4x the vertices) grew 1.2-3.6x in the
 # same runs, mostly 2.6-3.2x into the finest level: 4 ** 0.75 = 2.8.
 COST_EXPONENT = 0.75

@@ -52,6 +52,10 @@ SETTLE_AFTER_LANDING = 15  # the same after a floating level (contact.floats), w
 SETTLE_DECAY = 0.35        # by this factor per iteration: contacts that chatter come to rest,
                            # and the foil settles closer to the points than it does at full step
                            # (docs/design.md, "Coming to rest", has the figures)
+SETTLED_CAP = 0.5          # the settle ends the finest level at its first step capped below this
+                           # share of epsilon: no move the cap bounds can then meet the test, and
+                           # what still moves (a snap at a time, the guard taking it back, the
+                           # smoothing far from every point) does not hold the level
 SETTLE_SMOOTHING_REACH = 1.0  # edges: foil this close to a cloud point smooths with the cap too
 FAR_MOVES = 4.0            # in the settle, a move farther than SETTLE_SMOOTHING_REACH from every
                            # point counts this many times less in the epsilon test: nothing holds
@@ -181,7 +185,7 @@ class FoilSimulation(TopologyChanges, Reporting):
         if snapped:
             self.level.stiffness_matrix = None
         displacement, drift = self._commit(x, s, normals, push > 0, reverted)
-        changed = self._advance(displacement, drift, snapped, s.mean_edge)
+        changed = self._advance(displacement, drift, snapped, s)
         if self.done and self.params.edge_flips:
             self._flip_edges()
         # A new level starts a frame; a split does not move the surface, so it needs none.
@@ -288,9 +292,10 @@ class FoilSimulation(TopologyChanges, Reporting):
         self._last_displacement = displacement
         return displacement, drift
 
-    def _advance(self, displacement: float, drift: float, snapped: int, mean_edge: float) -> bool:
+    def _advance(self, displacement: float, drift: float, snapped: int, s: _Step) -> bool:
         """Validation, the epsilon test of the level (coarser levels: a looser epsilon and an
-        iteration budget), the next level or the end, or a topology change at a checkpoint.
+        iteration budget; the finest level also ends once its settle caps a step below
+        SETTLED_CAP epsilon), the next level or the end, or a topology change at a checkpoint.
         Whether the topology changed."""
         if self.iteration % VALIDATE_EVERY == 0 and not self._validate():
             self._retreat()
@@ -303,8 +308,9 @@ class FoilSimulation(TopologyChanges, Reporting):
         # (3-9 a step of the 200k bunny's 31,000 vertices, for 30 iterations after its drift
         # met the test) does not hold it; the next level snaps anew.
         snaps_allowed = LANDED_SNAPS * len(self.state.x) if self._landed else 0
-        settled = (min(displacement, drift) < level_epsilon and snapped <= snaps_allowed
-                   and not self.containment.undone)
+        settled_down = s.settling < 1.0 and s.cap < SETTLED_CAP * level_epsilon
+        settled = ((min(displacement, drift) < level_epsilon and snapped <= snaps_allowed
+                    or settled_down) and not self.containment.undone)
         if settled and floating:   # it lands: on at contact_thickness until it meets the test again
             self._landed, self._window, settled = True, [], False
         ends = self._stalled or settled or (coarse and self.iteration - self.level_start
@@ -330,7 +336,7 @@ class FoilSimulation(TopologyChanges, Reporting):
                             f"epsilon test was met; raise max_iterations or epsilon.")
             return False
         if self._checkpoint.iteration == self.iteration and self._settling() == 1.0:
-            return self._remesh(mean_edge)   # a state just validated, not settling
+            return self._remesh(s.mean_edge)   # a state just validated, not settling
         return False
 
     def _info(self, displacement: float, topology_changed: bool) -> StepInfo:

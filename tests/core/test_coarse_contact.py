@@ -113,7 +113,7 @@ def _ends_with_snaps(snapped: int, landed: bool, subdivisions: int = 1) -> tuple
                          FoilParams(resolution=1200, subdivisions=subdivisions))
     sim._landed = landed
     n = len(sim.state.x)
-    sim._advance(0.0, 0.0, snapped, 0.1)
+    sim._advance(0.0, 0.0, snapped, sim._begin())   # a step at full cap
     return sim.level_index > 0 or sim.done, n
 
 

@@ -346,3 +346,27 @@ def test_the_settle_counts_far_moves_at_a_quarter():
     assert _tested_move(0.5, onto_point=False) == pytest.approx(1e-3 / FAR_MOVES)
     assert _tested_move(0.5, onto_point=True) == pytest.approx(1e-3)
     assert _tested_move(1.0, onto_point=False) == pytest.approx(1e-3)
+
+
+def test_the_settle_ends_the_finest_level_once_its_cap_is_below_half_epsilon():
+    """Snaps are not capped: in the settle one after another would hold the level (this L prism's
+    last step snaps 3 vertices, tens of epsilon each), though no move the cap bounds can reach
+    epsilon any more. The level ends at its first step capped below SETTLED_CAP epsilon."""
+    from foil_addon.core.simulation import SETTLED_CAP
+    sim = FoilSimulation(clouds.l_prism(n=500, seed=7).points, SMALL)
+    steps = []
+    advance = sim._advance
+
+    def traced(displacement, drift, snapped, s):
+        steps.append((s, displacement, snapped))
+        return advance(displacement, drift, snapped, s)
+
+    sim._advance = traced
+    for _ in sim.steps():
+        pass
+    eps = sim.resolved.epsilon
+    assert sim.converged, sim.message
+    below = [s.cap < SETTLED_CAP * eps for s, _, _ in steps]
+    assert below[-1] and not any(below[:-1])
+    last, displacement, snapped = steps[-1]
+    assert last.settling < 1.0 and (displacement >= eps or snapped > 0)   # the test alone goes on
