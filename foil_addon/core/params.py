@@ -222,7 +222,8 @@ class FoilParams:
     epsilon: float | None = param(
         None, group="Convergence", unit="scene units", length=True, paper="ε", min=0.0,
         min_open=True, auto=1e-4, precision=6,
-        doc="Stop a level when max |x_{t+1} - x_t| < epsilon. None: 2e-4 of the bounding-box "
+        doc="Stop a level when max |x_{t+1} - x_t| < epsilon. The finest level also stops once "
+            "its settle caps every step below epsilon / 2. None: 2e-4 of the bounding-box "
             "diagonal.")
     max_iterations: int = param(
         4000, group="Convergence", unit="iterations", min=1, soft_max=20_000,
