@@ -17,10 +17,10 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..geometry import parallel
-from ..geometry.closest import AB, AC, E, F, G, INV, FaceFrames, dot3
+from ..geometry.closest import AB, AC, E, F, G, INV, FaceFrames
 from ..geometry.mesh import Topology, face_normals_areas, row_table
 from ..geometry.neighbour_list import NeighbourList
-from ..geometry.vectors import cross, dot, norms
+from ..geometry.vectors import cross, dot, dot3, norms
 from ..model import levels
 
 SUPPORT_NEIGHBOURS = 16

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .vectors import dot
+from .vectors import dot, dot3
 
 def regions(d1, d2, e, f, g):
     """Feature codes and the barycentric weights of b and c of the closest points on triangles,
@@ -91,14 +91,6 @@ class FaceFrames:
         rows = np.take(self.rows, faces, axis=1)
         ap = points.T[:, :, None] - rows[A]
         return rows, ap, dot3(rows[AB], ap), dot3(rows[AC], ap), dot3(ap, ap)
-
-
-def dot3(u, v):
-    """Dot products over the first axis of (3, ...) arrays, without temporaries of that shape."""
-    out = u[0] * v[0]
-    out += u[1] * v[1]
-    out += u[2] * v[2]
-    return out
 
 
 def squared_distances(pp, d1, d2, e, f, g, inv):

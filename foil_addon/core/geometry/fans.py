@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .vectors import dot3
+
 SIGN_MARGIN = 1e-9   # a projected corner counts as turned the fan's way beyond this share of
                      # its two edges' product (its round-off is below 1e-14 of it)
 _UNDERFLOW = 16.0 * np.finfo(np.float64).tiny
@@ -43,7 +45,7 @@ def single_sheet_fans(V: np.ndarray, F: np.ndarray, at: np.ndarray | None = None
     columns = [np.ascontiguousarray(V[:, k]) for k in range(3)]
     p = [[c[F[:, k]] for c in columns] for k in range(3)]         # corner k: x, y, z
     side = [_minus(p[(k + 1) % 3], p[k]) for k in range(3)]       # corner k to corner k + 1
-    length = [np.sqrt(_dot(s, s)) for s in side]
+    length = [np.sqrt(dot3(s, s)) for s in side]
     normal = _cross(side[0], _minus(p[2], p[0]))                  # the same at every corner
     # A corner's cross product is off by a few eps of its two edges' product: bound that by
     # the face's two longest edges, for all three corners.
@@ -52,12 +54,12 @@ def single_sheet_fans(V: np.ndarray, F: np.ndarray, at: np.ndarray | None = None
         + _UNDERFLOW
     corner = F.T.ravel()                       # corner 0 of every face, then 1, then 2
     axis = [np.bincount(corner, np.tile(c, 3), minlength=n) for c in normal]
-    size = np.maximum(np.sqrt(_dot(axis, axis)), _UNDERFLOW)
+    size = np.maximum(np.sqrt(dot3(axis, axis)), _UNDERFLOW)
     axis = [(c / size)[corner] for c in axis]                     # each corner's vertex normal
-    up = _dot(axis, [np.tile(c, 3) for c in normal])   # the projected corner's double area
+    up = dot3(axis, [np.tile(c, 3) for c in normal])   # the projected corner's double area
     out = [np.concatenate([s[k] for s in side]) for k in range(3)]     # to the next corner
     back = [-np.concatenate([side[2][k], side[0][k], side[1][k]]) for k in range(3)]  # before
-    along = _dot(out, back) - _dot(out, axis) * _dot(back, axis)
+    along = dot3(out, back) - dot3(out, axis) * dot3(back, axis)
     ok = np.bincount(corner, up <= np.tile(margin, 3), minlength=n) == 0
     ok &= np.bincount(corner, np.arctan2(up, along), minlength=n) < 3.0 * np.pi
     ok &= np.bincount(corner, minlength=n) > 0
@@ -70,10 +72,6 @@ def single_sheet_fans(V: np.ndarray, F: np.ndarray, at: np.ndarray | None = None
 
 def _minus(a, b):
     return [a[k] - b[k] for k in range(3)]
-
-
-def _dot(a, b):
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
 def _cross(a, b):

@@ -36,3 +36,12 @@ def norms(v: np.ndarray) -> np.ndarray:
 def dot(u, v):
     """Row-wise dot products over the last axis, any leading shape."""
     return np.einsum("...k,...k->...", u, v)
+
+
+def dot3(u, v):
+    """Dot products over the first axis of (3, ...) arrays or of three columns, without
+    temporaries of that shape."""
+    out = u[0] * v[0]
+    out += u[1] * v[1]
+    out += u[2] * v[2]
+    return out
