@@ -47,15 +47,17 @@ class TopologyChanges:
 
     def _enter_topology(self, faces: np.ndarray, topo: Topology | None = None) -> None:
         """The level's faces changed within it (splits, collapses): its tables, time step and
-        the enclosure guard's bookkeeping follow."""
+        the enclosure guard's tables follow; its records follow at the end of ``_remesh``."""
         lvl = self.level
         lvl.set_topology(topo or Topology.from_faces(faces, len(self.state.x)))
         lvl.retime(self.resolved)
-        self.containment.enter_level(lvl.topo, lvl.around, self.state.x)
+        self.containment.set_topology(lvl.topo, lvl.around, self.state.x)
 
     def _remesh(self, mean_edge: float) -> bool:
         """Collapse fin edges, then split stretched ones (the fins' edges are not split: they
-        would only collapse again). Whether the topology changed."""
+        would only collapse again). Whether the topology changed. One survey of every point
+        then serves all of the checkpoint's changes (a survey of a 20k foil takes ~80 ms; each
+        round of collapses is judged on the points around it alone)."""
         p, lvl = self.params, self.level
         fin = None
         collapsed = False
@@ -67,14 +69,17 @@ class TopologyChanges:
                          or self.iteration - self.level_start <= COARSE_COLLAPSE_UNTIL)):
                 collapsed, fin = self._collapse_fins(fin)
         split = bool(p.split_length) and self._split_long_edges(fin)
+        if collapsed or split:
+            self.containment.survey(self.state.x)
         return collapsed or split
 
     def _collapse_fins(self, fin: np.ndarray) -> tuple[bool, np.ndarray]:
         """Collapse the short edges of the fins (``collapse``) in a few rounds, each checked
         against the current foil and every recorded frame. A round that would let a point out is
-        taken back. Returns whether any stayed, and the fin mask on the vertices that remain."""
+        taken back: only the points around the round's collapses can have left, and they are
+        tested before and after it. Returns whether any stayed, and the fin mask on the vertices
+        that remain. Test: test_collapse.py::test_a_round_of_collapses_that_lets_a_point_out_is_taken_back."""
         lvl = self.level
-        before = None
         changed = False
         for _ in range(COLLAPSE_PASSES):
             st = self.state
@@ -83,15 +88,19 @@ class TopologyChanges:
                 self.params.collapse_length * lvl.foil_spacing, self._history, st.crowded)
             if out is None:
                 break
-            if before is None:
-                before = self.containment.outside(st.x)
             topo = lvl.topo
+            near = self.containment.points_in_boxes(
+                *collapse.zone_boxes(st.x, topo.adjacency, out.merge,
+                                     2.0 * self.containment.allowance))
+            before = self.containment.outside_among(st.x, near)
             self._map_state(out.merge, out.kept)
-            self._enter_topology(out.faces)     # surveys every point on the new faces
-            if self._outside() > before:
+            self._enter_topology(out.faces)
+            if self.containment.outside_among(self.state.x, near) > before:
                 self.recorder.pop_map()
                 self.state = st
                 self._enter_topology(topo.faces, topo)
+                if not changed:        # else ``_remesh`` surveys the kept rounds' topology
+                    self.containment.survey(st.x)
                 break
             self.collapses += out.merge.shape[1] - out.merge.shape[0]
             self.recorder.faithful_from = self.state.stage
@@ -101,10 +110,6 @@ class TopologyChanges:
         if changed:
             self._checkpoint_now()
         return changed, fin
-
-    def _outside(self) -> int:
-        """Points outside the foil (beyond the allowance) at the enclosure guard's last survey."""
-        return int(np.count_nonzero(self.containment.depth < -self.containment.allowance))
 
     def _split_long_edges(self, fin: np.ndarray | None) -> bool:
         """Split the level's stretched edges (``refine``); the foil's surface stays where it is,
@@ -121,7 +126,7 @@ class TopologyChanges:
         self.splits += prolong.shape[0] - prolong.shape[1]
         self._refine_state(prolong)
         self._window = [prolong @ x for x in self._window]   # the drift test goes on across it
-        self._enter_topology(faces)
+        self._enter_topology(faces)      # surveyed at the end of ``_remesh``
         self._checkpoint_now()
         return True
 

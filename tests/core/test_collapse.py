@@ -11,6 +11,9 @@ from foil_addon.core.geometry.intersect import has_self_intersection
 from foil_addon.core.geometry.mesh import Topology
 from foil_testkit.testshapes import icosphere, signed_volume
 from foil_addon.core.geometry.topology import edge_topology
+from foil_addon.core.geometry.mesh import vertex_faces
+from foil_addon.core.geometry.winding import winding_numbers_exact
+from foil_addon.core.guards.containment import Containment
 
 
 def pillow():
@@ -196,3 +199,65 @@ def test_no_collapse_when_off():
     for _ in sim.steps():
         pass
     assert sim.collapses == 0 and sim.result().collapses == 0
+
+
+def test_only_points_in_the_zone_boxes_change_sides_in_a_collapse():
+    """``zone_boxes`` hold the faces a round of collapses removes and those it makes, so a point
+    outside every box keeps its side and its reading: the round is judged on the points in them
+    (``TopologyChanges._collapse_fins``), and the counts match a survey of every point."""
+    V, F = pillow()
+    topo = Topology.from_faces(F, len(V))
+    out = run(V, F)
+    W, pairs = out.merge @ V, merged_pairs(out.merge)
+    merged = np.flatnonzero(np.diff(out.merge.indptr) == 2)
+    pad = 1e-4
+    lo, hi = collapse.zone_boxes(V, topo.adjacency, out.merge, pad)
+    assert len(lo) == len(pairs) > 10
+
+    def inside(points, k):
+        return ((points >= lo[k]) & (points <= hi[k])).all()
+
+    for k, (p, q) in enumerate(pairs):
+        assert inside(V[F[(F == p).any(axis=1) | (F == q).any(axis=1)]].reshape(-1, 3), k)
+        assert inside(W[out.faces[(out.faces == merged[k]).any(axis=1)]].reshape(-1, 3), k)
+    rng = np.random.default_rng(4)
+    points = rng.uniform(V.min(axis=0), V.max(axis=0), size=(4000, 3))
+    before = winding_numbers_exact(V, F, points) > 0.5
+    after = winding_numbers_exact(W, out.faces, points) > 0.5
+    boxed = np.zeros(len(points), dtype=bool)
+    for k in range(len(lo)):
+        boxed |= ((points >= lo[k]) & (points <= hi[k])).all(axis=1)
+    assert (before != after).any() and not (before != after)[~boxed].any()
+    guard = Containment(points, allowance=pad / 2)
+    near = guard.points_in_boxes(lo, hi)
+    assert set(np.flatnonzero(boxed)) <= set(near)
+    guard.enter_level(topo, vertex_faces(topo), V)
+    outside_before = guard.depth < -guard.allowance
+    assert guard.outside_among(V, near) == np.count_nonzero(outside_before[near])
+    new_topo = Topology.from_faces(out.faces, len(W))
+    guard.enter_level(new_topo, vertex_faces(new_topo), W)
+    outside_after = guard.depth < -guard.allowance
+    assert guard.outside_among(W, near) == np.count_nonzero(outside_after[near])
+    rest = np.setdiff1d(np.arange(len(points)), near)
+    np.testing.assert_array_equal(outside_before[rest], outside_after[rest])
+
+
+def test_a_round_of_collapses_that_lets_a_point_out_is_taken_back(monkeypatch):
+    """A round whose points around it read more outside after it than before is taken back
+    whole: with every round read so, the 2k torus collapses nothing and stays valid."""
+    real = Containment.outside_among
+    calls = []
+
+    def worse_after(self, x, ids):
+        """Each round reads its points before and after it: one more outside after."""
+        calls.append(len(ids))
+        return real(self, x, ids) + (len(calls) % 2 == 0)
+
+    monkeypatch.setattr(Containment, "outside_among", worse_after)
+    sim = FoilSimulation(clouds.torus(n=2000, seed=7).points, FoilParams())
+    for _ in sim.steps():
+        pass
+    result = sim.result()
+    assert calls and sim.collapses == 0 and result.converged
+    assert not has_self_intersection(result.vertices, result.faces)
+    assert not result.unguarded.any()

@@ -107,35 +107,6 @@ def test_guard_keeps_points_inside_and_lets_the_rest_move():
     np.testing.assert_allclose(moved[lower], shrunk[lower])
 
 
-def test_the_outside_count_is_a_survey_s():
-    """``outside`` tests only the points the foil may have come near since their last test (and
-    the lost ones), and counts what a survey of every point would: here the points a hair
-    outside at the start, held there, and those lost far outside."""
-    import copy
-    x, topo, around = _sphere()
-    rng = np.random.default_rng(2)
-    dirs = rng.normal(size=(600, 3))
-    dirs /= np.linalg.norm(dirs, axis=1)[:, None]
-    radius = rng.uniform(0.3, 0.92, size=600)
-    radius[6:9] = 1.3           # lost
-    points = dirs * radius[:, None]
-    centre = x[topo.faces[:6]].mean(axis=1)
-    points[:6] = centre * (1.0 + 3e-4 / np.linalg.norm(centre, axis=1))[:, None]   # a hair out
-    guard = Containment(points, allowance=1e-4)
-    guard.enter_level(topo, around, x)
-    assert guard.lost.sum() == 3
-    for scale in (0.97, 0.94, 0.91):
-        moved = scale * x
-        guard.guard(x, moved, np.zeros(600, dtype=bool))
-        x = moved
-        twin = copy.deepcopy(guard)
-        twin.survey(x)
-        nearest = guard.nearest.copy()
-        assert guard.outside(x) == np.count_nonzero(twin.depth < -twin.allowance) >= 9
-        np.testing.assert_array_equal(guard.nearest, nearest)     # the records are as they were
-    assert np.count_nonzero(guard.lost | guard._may_reach(guard.travel, 0.0)) < 300
-
-
 def test_a_point_misread_as_far_outside_is_checked_against_the_whole_foil(monkeypatch):
     """Where two sheets are within an edge the local search can start on the wrong sheet; the
     survey checks a point it reads as clearly outside from the closest face over the whole foil,

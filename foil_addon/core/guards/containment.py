@@ -16,6 +16,7 @@ deeper than the foil has moved since their last test cannot have left and are no
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from ..geometry import parallel
 from ..geometry.closest import FaceFrames
@@ -73,11 +74,18 @@ class Containment:
         self.edge = 0.0                     # the level's mean foil edge at its start
         self.undone = False                 # the last guard had to undo its whole step
         self.undone_streak = 0
+        self._point_tree = None             # over the points, for ``points_in_boxes``
 
     def enter_level(self, topo: Topology, around: np.ndarray, x: np.ndarray) -> None:
         """A new topology for the foil ``x``: every point is tested again. The depths on record
         may date from long before (a point far inside is not tested while the foil travels
         towards it), and the travel that would have called for their test starts over here."""
+        self.set_topology(topo, around, x)
+        self.survey(x)
+
+    def set_topology(self, topo: Topology, around: np.ndarray, x: np.ndarray) -> None:
+        """The tables of a new topology for the foil ``x``, without the survey that makes the
+        records follow it: until ``survey`` only ``outside_among`` may be asked."""
         face_edges = face_edge_index(topo)
         edge_faces = edge_face_pairs(face_edges, len(topo.edges))
         self.level = (topo, around, face_edges, edge_faces)
@@ -96,7 +104,6 @@ class Containment:
         self.travel = np.zeros(topo.n_vertices)
         self.edge = float(edge_lengths(x, topo.edges).mean())
         self.deep = DEEP_EDGES * self.edge
-        self.survey(x)
 
     def _reach(self, values: np.ndarray, reduce) -> np.ndarray:
         """``reduce`` of per-vertex ``values`` over the ring each vertex's points are judged on:
@@ -117,16 +124,21 @@ class Containment:
         swept = self.sweep + step - self.sweep_stamp
         return near | ((self.depth > self.deep) & (self.depth - swept <= self.allowance))
 
-    def outside(self, x: np.ndarray) -> int:
-        """How many points a survey of the foil ``x`` (the one the records follow) would find
-        outside it beyond the allowance, testing only those that may be: the lost ones and those
-        the foil may have come near. The records are left as they were. Test:
-        test_containment.py::test_the_outside_count_is_a_survey_s."""
-        ids = np.flatnonzero(self.lost | self._may_reach(self.travel, 0.0))
-        kept = self.nearest[ids]
-        depth = self._survey_depths(x, ids)
-        self.nearest[ids] = kept
-        return int(np.count_nonzero(depth < -self.allowance))
+    def points_in_boxes(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """Ids of the points inside any of the boxes ``lo``/``hi`` ((m, 3) each), and perhaps a
+        few more: those within the cube around each box."""
+        if self._point_tree is None:
+            self._point_tree = cKDTree(self.points)
+        found = self._point_tree.query_ball_point((lo + hi) / 2, ((hi - lo) / 2).max(axis=1),
+                                                  p=np.inf)
+        return np.unique(np.concatenate([np.asarray(f, dtype=np.int64) for f in found]
+                                        + [np.zeros(0, dtype=np.int64)]))
+
+    def outside_among(self, x: np.ndarray, ids: np.ndarray) -> int:
+        """How many of the points ``ids`` lie outside the foil ``x`` beyond the allowance, read
+        as a survey reads them, on the current topology. The records are left as they were, but
+        for the nearest vertices of ``ids``: a ``survey`` must follow before the next guard."""
+        return int(np.count_nonzero(self._survey_depths(x, ids) < -self.allowance))
 
     def survey(self, x: np.ndarray) -> None:
         """Test every point against the foil ``x`` (at the start of each level and after a rollback).

@@ -89,6 +89,24 @@ def collapse_fin_edges(x: np.ndarray, topo: Topology, fin: np.ndarray, fixed: np
     return None
 
 
+def zone_boxes(x: np.ndarray, adjacency: sp.csr_matrix, merge: sp.csr_matrix,
+               pad: float) -> tuple[np.ndarray, np.ndarray]:
+    """(lo, hi), (m, 3) each: for each collapse of ``merge``, the box of both ends' rings in
+    ``x`` (the state before), widened by ``pad``. The faces the collapse removes and those it
+    makes lie in it, so a point it can let out (or in) lies there too, and a point whose
+    distance to the foil changes lies within that distance of it."""
+    rows = np.flatnonzero(np.diff(merge.indptr) == 2)            # merged vertices: p and q
+    ends = merge.indices[merge.indptr[rows][:, None] + np.arange(2)].ravel()
+    counts = np.diff(adjacency.indptr)[ends]
+    first = np.cumsum(counts) - counts
+    ring = adjacency.indices[np.repeat(adjacency.indptr[ends] - first, counts)
+                             + np.arange(counts.sum())]
+    starts = first[::2]                                           # each collapse's two rings
+    lo = np.minimum.reduceat(x[ring], starts, axis=0) - pad
+    hi = np.maximum.reduceat(x[ring], starts, axis=0) + pad
+    return lo, hi
+
+
 def link_condition(adjacency: sp.csr_matrix, p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Whether the ends of each edge p-q share exactly two neighbours (the corners of its two
     faces): merging them then leaves a 2-manifold."""
