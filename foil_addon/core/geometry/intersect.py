@@ -31,6 +31,9 @@ _BROAD_CAP = 4_000_000  # candidate pairs per broad-phase piece
 _MAX_BINS = 8
 _PROBES = 512  # faces whose neighbours are counted to estimate a search's pairs
 FANS_FROM = 1000  # pairs sharing one vertex from which their fans are looked at first
+HISTORY_WINDOW = 16  # frames whose swept boxes are searched at once (the same verdicts at any
+                     # window): the 20k bunny's history tests 1.5 s against 1.9 s at 8 and
+                     # 2.1 s at 32, the 2k bunny's 0.28-0.45 s against 0.33-0.57 s at 8
 
 
 def _slack(lo: np.ndarray, hi: np.ndarray) -> float:
@@ -376,7 +379,7 @@ def crossing_faces(V, F, faces: np.ndarray, apart: bool = False,
 
 def crossing_faces_in_frames(frames: Iterable[np.ndarray], F, faces: np.ndarray,
                              apart: bool = False, others: np.ndarray | None = None,
-                             window: int = 8) -> np.ndarray:
+                             window: int = HISTORY_WINDOW) -> np.ndarray:
     """``crossing_faces`` in any of ``frames`` (positions of the same mesh): which of ``faces``
     intersect some other face in at least one of them.
 
