@@ -52,9 +52,12 @@ def neighbour_strings(points: np.ndarray, k: int = STRING_NEIGHBOURS) -> np.ndar
             idx[tied] = np.take_along_axis(i_tied, order, axis=1)[:, :width]
     rows = np.repeat(np.arange(n), min(k, width - 1))
     cols = idx[:, 1:k + 1].ravel()
-    pairs = np.sort(np.stack([rows, cols], axis=1), axis=1)
-    pairs = pairs[pairs[:, 0] != pairs[:, 1]]
-    return np.unique(pairs, axis=0)
+    low, high = np.minimum(rows, cols), np.maximum(rows, cols)
+    keep = low != high
+    # One int64 key a pair: ``np.unique`` on rows (axis=0) sorts a structured view, several
+    # times slower for the same sorted pairs (0.26 s of a 20k run's level builds).
+    key = np.unique(low[keep].astype(np.int64) * n + high[keep])
+    return np.stack([key // n, key % n], axis=1)
 
 
 def sample_strings(points: np.ndarray, strings: np.ndarray, step: float) -> np.ndarray:
