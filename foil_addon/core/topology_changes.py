@@ -78,7 +78,8 @@ class TopologyChanges:
         against the current foil and every recorded frame. A round that would let a point out is
         taken back: only the points around the round's collapses can have left, and they are
         tested before and after it. Returns whether any stayed, and the fin mask on the vertices
-        that remain. Test: test_collapse.py::test_a_round_of_collapses_that_lets_a_point_out_is_taken_back."""
+        that remain.
+        Test: test_collapse.py::test_a_round_of_collapses_that_lets_a_point_out_is_taken_back."""
         lvl = self.level
         changed = False
         for _ in range(COLLAPSE_PASSES):

@@ -8,10 +8,9 @@ from foil_addon.core import FoilParams, FoilSimulation
 from foil_testkit import clouds
 from foil_addon.core.remesh import collapse
 from foil_addon.core.geometry.intersect import has_self_intersection
-from foil_addon.core.geometry.mesh import Topology
+from foil_addon.core.geometry.mesh import Topology, vertex_faces
 from foil_testkit.testshapes import icosphere, signed_volume
 from foil_addon.core.geometry.topology import edge_topology
-from foil_addon.core.geometry.mesh import vertex_faces
 from foil_addon.core.geometry.winding import winding_numbers_exact
 from foil_addon.core.guards.containment import Containment
 
