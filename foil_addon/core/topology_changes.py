@@ -90,9 +90,10 @@ class TopologyChanges:
             if out is None:
                 break
             topo = lvl.topo
-            near = self.containment.points_in_boxes(
-                *collapse.zone_boxes(st.x, topo.adjacency, out.merge,
-                                     2.0 * self.containment.allowance))
+            obstacles = lvl.obstacles      # its real points are the cloud's, in the same frame
+            near = obstacles.real_ids[collapse.points_in_boxes(
+                obstacles.real_tree, *collapse.zone_boxes(st.x, topo.adjacency, out.merge,
+                                                          2.0 * self.containment.allowance))]
             before = self.containment.outside_among(st.x, near)
             self._map_state(out.merge, out.kept)
             self._enter_topology(out.faces)

@@ -3,6 +3,7 @@ no collapse that would fold or cross a recorded frame."""
 
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 
 from foil_addon.core import FoilParams, FoilSimulation
 from foil_testkit import clouds
@@ -228,7 +229,7 @@ def test_only_points_in_the_zone_boxes_change_sides_in_a_collapse():
         boxed |= ((points >= lo[k]) & (points <= hi[k])).all(axis=1)
     assert (before != after).any() and not (before != after)[~boxed].any()
     guard = Containment(points, allowance=pad / 2)
-    near = guard.points_in_boxes(lo, hi)
+    near = collapse.points_in_boxes(cKDTree(points), lo, hi)
     assert set(np.flatnonzero(boxed)) <= set(near)
     guard.enter_level(topo, vertex_faces(topo), V)
     outside_before = guard.depth < -guard.allowance

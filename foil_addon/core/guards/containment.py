@@ -16,7 +16,6 @@ deeper than the foil has moved since their last test cannot have left and are no
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ..geometry import parallel
 from ..geometry.closest import FaceFrames
@@ -74,7 +73,6 @@ class Containment:
         self.edge = 0.0                     # the level's mean foil edge at its start
         self.undone = False                 # the last guard had to undo its whole step
         self.undone_streak = 0
-        self._point_tree = None             # over the points, for ``points_in_boxes``
 
     def enter_level(self, topo: Topology, around: np.ndarray, x: np.ndarray) -> None:
         """A new topology for the foil ``x``: every point is tested again. The depths on record
@@ -123,16 +121,6 @@ class Containment:
         near = self.depth - reach <= self.allowance
         swept = self.sweep + step - self.sweep_stamp
         return near | ((self.depth > self.deep) & (self.depth - swept <= self.allowance))
-
-    def points_in_boxes(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-        """Ids of the points inside any of the boxes ``lo``/``hi`` ((m, 3) each), and perhaps a
-        few more: those within the cube around each box."""
-        if self._point_tree is None:
-            self._point_tree = cKDTree(self.points)
-        found = self._point_tree.query_ball_point((lo + hi) / 2, ((hi - lo) / 2).max(axis=1),
-                                                  p=np.inf)
-        return np.unique(np.concatenate([np.asarray(f, dtype=np.int64) for f in found]
-                                        + [np.zeros(0, dtype=np.int64)]))
 
     def outside_among(self, x: np.ndarray, ids: np.ndarray) -> int:
         """How many of the points ``ids`` lie outside the foil ``x`` beyond the allowance, read

@@ -107,6 +107,14 @@ def zone_boxes(x: np.ndarray, adjacency: sp.csr_matrix, merge: sp.csr_matrix,
     return lo, hi
 
 
+def points_in_boxes(tree, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Sorted indices of ``tree``'s points inside any of the boxes ``lo``/``hi`` ((m, 3) each),
+    and perhaps a few more: those within the cube around each box."""
+    found = tree.query_ball_point((lo + hi) / 2, ((hi - lo) / 2).max(axis=1), p=np.inf)
+    return np.unique(np.concatenate([np.asarray(f, dtype=np.int64) for f in found]
+                                    + [np.zeros(0, dtype=np.int64)]))
+
+
 def link_condition(adjacency: sp.csr_matrix, p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Whether the ends of each edge p-q share exactly two neighbours (the corners of its two
     faces): merging them then leaves a 2-manifold."""
