@@ -313,6 +313,7 @@ class FoilSimulation(TopologyChanges, Reporting):
                     or settled_down) and not self.containment.undone)
         if settled and floating:   # it lands: on at contact_thickness until it meets the test again
             self._landed, self._window, settled = True, [], False
+            self.containment.use_cover(False)    # the foil comes down onto every point
         ends = self._stalled or settled or (coarse and self.iteration - self.level_start
                                             >= COARSE_LEVEL_BUDGET)
         if ends and not self._stalled and not self._validate():
@@ -416,6 +417,7 @@ class FoilSimulation(TopologyChanges, Reporting):
         self.level = Level.build(topo, self.state.x, self.cloud, self.resolved, self.plan,
                                  self.level_index)
         self.containment.enter_level(topo, self.level.around, self.state.x)
+        self.containment.use_cover(self._floating_level)   # floating high: guards/cover.py
         problem = self.level.time_step_problem(self.resolved)
         if problem:     # the state so far is valid: keep it rather than run into a blow-up
             self.done = True

@@ -10,7 +10,8 @@ The state before the step enclosed the point, so this always terminates with eve
 Inside or outside comes from ``depths.signed_depths`` (the signed distance to the closest feature
 of the faces around the point's nearest foil vertex). Where another sheet of foil is about as near
 (a vertex hardly farther that is not a neighbour), the faces around it are searched too. Points
-deeper than the foil has moved since their last test cannot have left and are not tested again.
+deeper than the foil has moved since their last test cannot have left and are not tested again;
+while a level floats, a point near a representative deep enough is read from its test (``cover``).
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from ..geometry.mesh import (Topology, edge_face_pairs, edge_lengths, face_edge_
                              face_normals_areas, row_table, vertex_normals)
 from ..geometry.vectors import dot, norms
 from . import depths
+from .cover import COVER_EDGES, Cover, cube_cover
 from .depths import Depths, signed_depths, wide_fans
 
 GUARD_ROUNDS = 5    # stages of putting faces back (per point) before the whole step is undone
@@ -73,6 +75,7 @@ class Containment:
         self.edge = 0.0                     # the level's mean foil edge at its start
         self.undone = False                 # the last guard had to undo its whole step
         self.undone_streak = 0
+        self.cover: Cover | None = None     # representatives answering for their neighbours
 
     def enter_level(self, topo: Topology, around: np.ndarray, x: np.ndarray) -> None:
         """A new topology for the foil ``x``: every point is tested again. The depths on record
@@ -102,6 +105,13 @@ class Containment:
         self.travel = np.zeros(topo.n_vertices)
         self.edge = float(edge_lengths(x, topo.edges).mean())
         self.deep = DEEP_EDGES * self.edge
+
+    def use_cover(self, on: bool) -> None:
+        """Let a guard read the depth of points near a representative from its test (the level
+        floats, ``cover.py``), or test every point itself. The verdicts are the same either way:
+        a point read from its representative lies deep inside
+        (test_cover.py::test_a_floating_level_moves_the_same_with_and_without_the_cover)."""
+        self.cover = cube_cover(self.points, COVER_EDGES * self.edge) if on else None
 
     def _reach(self, values: np.ndarray, reduce) -> np.ndarray:
         """``reduce`` of per-vertex ``values`` over the ring each vertex's points are judged on:
@@ -204,6 +214,34 @@ class Containment:
         self.nearest[ids] = v
         return Depths(depth, face)
 
+    def _test_covered(self, x, ids, folded):
+        """``_test`` of points ``ids``. With a cover, the representatives are tested first; a
+        point whose representative's depth, less their distance, is more than the allowance
+        takes that bound as its depth (and the representative's nearest vertex and face)
+        untested: a record on the safe side, and nothing a guard puts back for. The records of
+        representatives that are not among ``ids`` stay as they were."""
+        if self.cover is None:
+            return self._test(x, ids, folded)
+        rep = self.cover.rep[ids]
+        own = rep == ids
+        asked = np.union1d(ids[own], rep[~own])
+        extra = np.setdiff1d(asked, ids[own], assume_unique=True)
+        kept = self.nearest[extra]
+        first = self._test(x, asked, folded)
+        depth, face = np.empty(len(ids)), np.empty(len(ids), dtype=np.int64)
+        at = np.searchsorted(asked, rep)
+        depth[:], face[:] = first.depth[at], first.face[at]
+        nearest = self.nearest[rep]
+        self.nearest[extra] = kept
+        others = np.flatnonzero(~own)
+        depth[others] -= self.cover.gap[ids[others]]
+        self.nearest[ids[others]] = nearest[others]
+        alone = others[depth[others] <= self.allowance]
+        if len(alone):
+            found = self._test(x, ids[alone], folded)
+            depth[alone], face[alone] = found.depth, found.face
+        return Depths(depth, face)
+
     def _test_rows(self, x, p, tree, folded, frames, workers):
         """``_test`` of the points ``p``: their depths, closest faces and nearest vertices."""
         gap, near = tree.query(p, k=SHEET_CANDIDATES, workers=workers)
@@ -289,7 +327,7 @@ class Containment:
                 break
             ids = due[again]
             folded = self._folded_fans(x) if folded is None else folded
-            found = self._test(x, ids, folded)
+            found = self._test_covered(x, ids, folded)
             self.stamp[ids] = before[self.nearest[ids]]
             self.sweep_stamp[ids] = self.sweep
             self.depth[ids] = found.depth
