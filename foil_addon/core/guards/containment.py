@@ -23,7 +23,7 @@ from ..geometry.closest import FaceFrames
 from ..geometry.distance import point_mesh_distance
 from ..geometry.mesh import (Topology, edge_face_pairs, edge_lengths, face_edge_index,
                              face_normals_areas, row_table, vertex_normals)
-from ..geometry.vectors import dot, norms
+from ..geometry.vectors import cross, dot, norms
 from . import depths
 from .cover import COVER_EDGES, Cover, cube_cover
 from .depths import Depths, signed_depths, wide_fans
@@ -278,12 +278,20 @@ class Containment:
         return rows, others[rows, np.argmax(candidate[rows], axis=1)]
 
     def _folded_fans(self, x):
-        """(n,) vertices with a face more than FOLDED_FAN_COS off their normal."""
-        topo, around = self.level[0], self.level[1]
-        valid = around >= 0
-        faces = face_normals_areas(x, topo.faces)[0][np.where(valid, around, 0)]   # (n, d, 3)
-        off = dot(faces, vertex_normals(x, topo)[:, None, :])
-        return (valid & (off < FOLDED_FAN_COS)).any(axis=1)
+        """(n,) vertices with a face more than FOLDED_FAN_COS off their normal. The face and
+        vertex normals of ``mesh`` (``face_normals_areas``, ``vertex_normals``) from one cross
+        product, each face compared at its three corners."""
+        topo = self.level[0]
+        a, b, c = (x[topo.faces[:, k]] for k in range(3))
+        twice = cross(b - a, c - a)
+        normals = twice / np.maximum(norms(twice), 1e-300)[:, None]
+        summed = topo.face_scatter @ twice
+        at_vertex = summed / np.maximum(norms(summed), 1e-300)[:, None]
+        folded = np.zeros(topo.n_vertices, dtype=bool)
+        for k in range(3):
+            corner = topo.faces[:, k]
+            folded[corner[dot(normals, at_vertex[corner]) < FOLDED_FAN_COS]] = True
+        return folded
 
     def guard(self, x_old: np.ndarray, x: np.ndarray, skip: np.ndarray,
               changed: np.ndarray | None = None) -> np.ndarray:
