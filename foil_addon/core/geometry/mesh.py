@@ -89,9 +89,18 @@ def face_normals_areas(x: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np
     return parallel.in_slices(lambda rows: _normals_areas(x, faces[rows]), len(faces))
 
 
-def _normals_areas(x, faces):
+def _twice_areas(x, faces):
+    """Each face's normal scaled by twice its area."""
     a, b, c = x[faces[:, 0]], x[faces[:, 1]], x[faces[:, 2]]
-    twice_area = cross(b - a, c - a)
+    return cross(b - a, c - a)
+
+
+def _unit_rows(v):
+    return v / np.maximum(norms(v), 1e-300)[:, None]
+
+
+def _normals_areas(x, faces):
+    twice_area = _twice_areas(x, faces)
     double_area = norms(twice_area)
     normals = twice_area / np.maximum(double_area, 1e-300)[:, None]
     return normals, 0.5 * double_area
@@ -99,10 +108,14 @@ def _normals_areas(x, faces):
 
 def vertex_normals(x: np.ndarray, topo: Topology) -> np.ndarray:
     """Area-weighted unit vertex normals."""
-    a, b, c = x[topo.faces[:, 0]], x[topo.faces[:, 1]], x[topo.faces[:, 2]]
-    weighted = cross(b - a, c - a)
-    n = topo.face_scatter @ weighted
-    return n / np.maximum(norms(n), 1e-300)[:, None]
+    return _unit_rows(topo.face_scatter @ _twice_areas(x, topo.faces))
+
+
+def face_and_vertex_normals(x: np.ndarray, topo: Topology) -> tuple[np.ndarray, np.ndarray]:
+    """``face_normals_areas``'s normals and ``vertex_normals``, the same values from one cross
+    product (the enclosure guard wants both at every test)."""
+    twice_area = _twice_areas(x, topo.faces)
+    return _unit_rows(twice_area), _unit_rows(topo.face_scatter @ twice_area)
 
 
 def edge_lengths(x: np.ndarray, edges: np.ndarray) -> np.ndarray:

@@ -21,9 +21,9 @@ import numpy as np
 from ..geometry import parallel
 from ..geometry.closest import FaceFrames
 from ..geometry.distance import point_mesh_distance
-from ..geometry.mesh import (Topology, edge_face_pairs, edge_lengths, face_edge_index,
-                             face_normals_areas, row_table, vertex_normals)
-from ..geometry.vectors import cross, dot, norms
+from ..geometry.mesh import (Topology, edge_face_pairs, edge_lengths, face_and_vertex_normals,
+                             face_edge_index, row_table)
+from ..geometry.vectors import dot, norms
 from . import depths
 from .cover import COVER_EDGES, Cover, cube_cover
 from .depths import Depths, signed_depths, wide_fans
@@ -278,15 +278,10 @@ class Containment:
         return rows, others[rows, np.argmax(candidate[rows], axis=1)]
 
     def _folded_fans(self, x):
-        """(n,) vertices with a face more than FOLDED_FAN_COS off their normal. The face and
-        vertex normals of ``mesh`` (``face_normals_areas``, ``vertex_normals``) from one cross
-        product, each face compared at its three corners."""
+        """(n,) vertices with a face more than FOLDED_FAN_COS off their normal (each face is
+        compared at its three corners)."""
         topo = self.level[0]
-        a, b, c = (x[topo.faces[:, k]] for k in range(3))
-        twice = cross(b - a, c - a)
-        normals = twice / np.maximum(norms(twice), 1e-300)[:, None]
-        summed = topo.face_scatter @ twice
-        at_vertex = summed / np.maximum(norms(summed), 1e-300)[:, None]
+        normals, at_vertex = face_and_vertex_normals(x, topo)
         folded = np.zeros(topo.n_vertices, dtype=bool)
         for k in range(3):
             corner = topo.faces[:, k]
