@@ -228,9 +228,8 @@ class Containment:
         extra = np.setdiff1d(asked, ids[own], assume_unique=True)
         kept = self.nearest[extra]
         first = self._test(x, asked, folded)
-        depth, face = np.empty(len(ids)), np.empty(len(ids), dtype=np.int64)
         at = np.searchsorted(asked, rep)
-        depth[:], face[:] = first.depth[at], first.face[at]
+        depth, face = first.depth[at], first.face[at]       # copies, one row per point of ids
         nearest = self.nearest[rep]
         self.nearest[extra] = kept
         others = np.flatnonzero(~own)
