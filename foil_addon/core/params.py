@@ -93,7 +93,7 @@ class FoilParams:
             "faces). None: enough levels to reach target_vertices.")
     target_vertices: int | None = param(
         None, group="Foil", unit="vertices", min=12, max=4_000_000, soft_max=500_000, auto=20_000,
-        doc="Final foil vertex count aimed at when subdivisions is None. None: 0.75 per cloud "
+        doc="Final foil vertex count aimed at when subdivisions is None. None: 0.7 per cloud "
             "point, between 2,562 and 100,000.")
     margin: float = param(
         0.15, group="Foil", unit="fraction of the cloud radius", paper="R (sphere radius)",

@@ -14,7 +14,7 @@ import scipy.sparse as sp
 from .constraints import contact
 from .geometry.intersect import has_self_intersection
 from .geometry.mesh import Topology, vertex_normals
-from .model.levels import SPLIT_GROWTH, planned_vertices
+from .model.levels import COARSE_SPLIT_ROUNDS, SPLIT_GROWTH, planned_vertices
 from .remesh import collapse, flips, refine
 
 COLLAPSE_PASSES = 2        # rounds of fin collapses at one checkpoint (each is an independent set)
@@ -114,8 +114,24 @@ class TopologyChanges:
         return changed, fin
 
     def _split_long_edges(self, fin: np.ndarray | None) -> bool:
-        """Split the level's stretched edges (``refine``); the foil's surface stays where it is,
-        so the state just validated stays valid and the checkpoint moves onto the new topology."""
+        """Split the level's stretched edges (``refine``), in up to COARSE_SPLIT_ROUNDS rounds on
+        a coarse level: a round splits an edge only where it is the longest of both its faces,
+        and the next level inherits each split four times over (the 20k clouds end closer with
+        fewer final vertices per point: docs/design.md, "Stretched edges are split"). The
+        foil's surface stays where it is, so the state just validated stays valid and the
+        checkpoint moves onto the new topology. Whether any edge was split.
+        Test: tests/core/test_refine.py::test_a_coarse_checkpoint_splits_in_rounds."""
+        rounds = COARSE_SPLIT_ROUNDS if self.level_index < self.plan.subdivisions else 1
+        split = False
+        for _ in range(rounds):
+            if fin is not None:      # the midpoints are no fin's
+                fin = np.concatenate([fin, np.zeros(len(self.state.x) - len(fin), dtype=bool)])
+            if not self._split_round(fin):
+                break
+            split = True
+        return split
+
+    def _split_round(self, fin: np.ndarray | None) -> bool:
         lvl = self.level
         room = int(SPLIT_GROWTH * planned_vertices(self.plan, self.level_index)) - len(self.state.x)
         split = refine.split_long_edges(self.state.x, lvl.topo.faces, lvl.topo.degree,

@@ -3,12 +3,13 @@
 import numpy as np
 import pytest
 
-from foil_addon.core import FoilParams, FoilSimulation
+from foil_addon.core import FoilParams, FoilSimulation, topology_changes
 from foil_testkit import clouds
 from foil_addon.core.geometry import quality
 from foil_addon.core.remesh import refine
 from foil_addon.core.geometry.intersect import has_self_intersection
-from foil_addon.core.model.levels import SPLIT_DEGREE, SPLIT_GROWTH, Level, planned_vertices
+from foil_addon.core.model.levels import (COARSE_SPLIT_ROUNDS, SPLIT_DEGREE, SPLIT_GROWTH, Level,
+                                          planned_vertices)
 from foil_addon.core.geometry.mesh import Topology, face_normals_areas
 from foil_testkit.testshapes import icosphere, signed_volume
 from foil_addon.core.geometry.topology import edge_topology
@@ -155,3 +156,19 @@ def test_edges_with_both_ends_kept_out_are_not_split():
     faces, prolong = refine.split_long_edges(V, F, degree, limit, SPLIT_DEGREE, 10**6, half)
     pairs = prolong[len(V):].indices.reshape(-1, 2)
     assert len(pairs) > 0 and not half[pairs].all(axis=1).any()
+
+
+def test_a_coarse_checkpoint_splits_in_rounds(monkeypatch):
+    """A round splits an edge only where it is the longest of both its faces; the next rounds of
+    the same checkpoint split the stretched edges it left beside those."""
+    points = clouds.l_prism(2000, seed=0).points
+    first = {}
+    for rounds in (1, COARSE_SPLIT_ROUNDS):
+        monkeypatch.setattr(topology_changes, "COARSE_SPLIT_ROUNDS", rounds)
+        sim = FoilSimulation(points)
+        while sim.splits == 0 and sim.level_index == 0:
+            sim.step()
+        assert sim.level_index == 0
+        first[rounds] = (sim.iteration, sim.splits)
+    assert first[1][0] == first[COARSE_SPLIT_ROUNDS][0]      # the same checkpoint
+    assert first[COARSE_SPLIT_ROUNDS][1] > first[1][1] > 0

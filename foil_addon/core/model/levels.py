@@ -21,9 +21,10 @@ from ..geometry.neighbour_list import NeighbourList
 from ..params import FoilParams
 
 COARSE_VERTICES = 1000          # vertices aimed at on the coarsest level
-VERTICES_PER_POINT = 0.75       # final foil vertices per cloud point, by default: at 0.5 the
-                                # 20k models come 10-17% farther from their surfaces for 25%
-                                # less time (docs/design.md, "Coarse-to-fine levels")
+VERTICES_PER_POINT = 0.7        # final foil vertices per cloud point, by default: with the
+                                # coarse levels' split rounds the 20k clouds end closer than at
+                                # 0.75 without them, and sooner (docs/design.md, "Stretched
+                                # edges are split"; at 0.5, 10-17% farther off)
 AUTO_VERTICES = (2562, 100_000) # and the bounds of that default
 STRING_STEP = 0.3               # strings are sampled every this many foil edges
 CONTACT_THICKNESS = 0.01        # default contact thickness, in point spacings, and its floor in
@@ -115,6 +116,7 @@ NEIGHBOUR_SKIN = 1.0            # mean edges a list reaches beyond a query's bou
 SPLIT_GROWTH = 1.5              # splits bring a level to at most this many times its planned
                                 # vertices (counting those the coarser levels' splits left it)
 SPLIT_DEGREE = 9                # and give no vertex more neighbours than this
+COARSE_SPLIT_ROUNDS = 3         # rounds of splits at a coarse level's checkpoint (the finest: 1)
 
 
 def planned_vertices(plan: Plan, index: int) -> int:
