@@ -124,11 +124,11 @@ class TopologyChanges:
         rounds = COARSE_SPLIT_ROUNDS if self.level_index < self.plan.subdivisions else 1
         split = False
         for _ in range(rounds):
-            if fin is not None:      # the midpoints are no fin's
-                fin = np.concatenate([fin, np.zeros(len(self.state.x) - len(fin), dtype=bool)])
             if not self._split_round(fin):
                 break
             split = True
+            if fin is not None:      # the midpoints are no fin's
+                fin = np.concatenate([fin, np.zeros(len(self.state.x) - len(fin), dtype=bool)])
         return split
 
     def _split_round(self, fin: np.ndarray | None) -> bool:

@@ -1,6 +1,6 @@
 """A few cloud points that answer for their neighbours while the foil floats high above them.
 
-A floating level's foil rests about 0.2 edges off the points and moves a good part of that in a
+A floating level's foil rests about 0.3 edges off the points and moves a good part of that in a
 step, so the enclosure guard would test nearly every point every step. But a point ``c`` that lies
 ``d`` inside the foil has the ball of radius ``d`` around it inside the foil too: a point ``p``
 nearer to ``c`` than that is inside without a test, at least ``d - |p - c|`` deep. So the cloud
